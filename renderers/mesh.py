@@ -1,0 +1,115 @@
+"""DEM to triangle mesh, straight from numpy (no file).
+
+One vertex per valid DEM cell centre; two triangles per 2 x 2 block of valid
+cells, so nodata cells become holes. Triangles are wound so that normals point
+up (+z). Vertices are expressed in the **scene frame**: world coordinates minus
+an offset (see :class:`MeshFrame`), because float32 vertex positions at
+georeferenced coordinates (e.g. 8e6 m on Mars) would lose the metre.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenes.terrain import Terrain
+
+
+@dataclass(frozen=True)
+class MeshFrame:
+    """Scene frame = world frame translated by ``-offset``; metres, float64."""
+
+    offset_x_m: float = 0.0
+    offset_y_m: float = 0.0
+    offset_z_m: float = 0.0
+
+    @property
+    def offset(self) -> np.ndarray:
+        return np.array([self.offset_x_m, self.offset_y_m, self.offset_z_m])
+
+    def to_scene(self, points_world: np.ndarray) -> np.ndarray:
+        return np.asarray(points_world, dtype=np.float64) - self.offset
+
+    def to_world(self, points_scene: np.ndarray) -> np.ndarray:
+        return np.asarray(points_scene, dtype=np.float64) + self.offset
+
+    @classmethod
+    def for_terrain(cls, terrain: Terrain) -> MeshFrame:
+        """Zero offset for small coordinates; else grid centre and median elevation,
+        rounded to whole kilometres / metres so the frame is easy to read back."""
+        cx, cy = terrain.grid.center_m
+        z = terrain.elevation_m[terrain.valid_mask]
+        zmed = float(np.median(z))
+        big = max(abs(cx), abs(cy)) + max(terrain.grid.width_m, terrain.grid.height_m) > 1e5
+        ox = float(np.round(cx, -3)) if big else 0.0
+        oy = float(np.round(cy, -3)) if big else 0.0
+        oz = float(np.round(zmed)) if abs(zmed) > 1e3 else 0.0
+        return cls(ox, oy, oz)
+
+    def to_dict(self) -> dict:
+        return {"offset_x_m": self.offset_x_m, "offset_y_m": self.offset_y_m,
+                "offset_z_m": self.offset_z_m}
+
+
+def mesh_arrays(terrain: Terrain, frame: MeshFrame | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex positions and faces of the terrain mesh.
+
+    Returns
+    -------
+    vertices : ndarray, shape (rows * cols, 3), float32
+        Scene-frame positions of every cell centre (nodata ones included but unused).
+    faces : ndarray, shape (F, 3), uint32
+        Triangles over 2 x 2 blocks of valid cells, normals up.
+    """
+    frame = frame or MeshFrame.for_terrain(terrain)
+    rows, cols = terrain.shape
+    g = terrain.grid
+    xs = (g.x_centers_m - frame.offset_x_m).astype(np.float32)
+    ys = (g.y_centers_m - frame.offset_y_m).astype(np.float32)
+    verts = np.empty((rows, cols, 3), np.float32)
+    verts[..., 0] = xs[None, :]
+    verts[..., 1] = ys[:, None]
+    verts[..., 2] = (terrain.elevation_m.astype(np.float64) - frame.offset_z_m).astype(np.float32)
+    idx = np.arange(rows * cols, dtype=np.uint32).reshape(rows, cols)
+    v00, v01 = idx[:-1, :-1], idx[:-1, 1:]
+    v10, v11 = idx[1:, :-1], idx[1:, 1:]
+    valid = terrain.valid_mask
+    quad_ok = valid[:-1, :-1] & valid[:-1, 1:] & valid[1:, :-1] & valid[1:, 1:]
+    t1 = np.stack([v00, v10, v01], axis=-1)[quad_ok]
+    t2 = np.stack([v01, v10, v11], axis=-1)[quad_ok]
+    faces = np.empty((2 * t1.shape[0], 3), np.uint32)
+    faces[0::2] = t1
+    faces[1::2] = t2
+    return verts.reshape(-1, 3), faces
+
+
+def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
+                 name: str = "terrain"):
+    """A ``mitsuba.Mesh`` of the terrain (variant must be set; see :mod:`renderers.backend`)."""
+    from renderers.backend import mitsuba
+
+    mi = mitsuba()
+    verts, faces = mesh_arrays(terrain, frame)
+    props = mi.Properties()
+    if bsdf is not None:
+        props["bsdf"] = bsdf
+    mesh = mi.Mesh(name, verts.shape[0], faces.shape[0], props=props, has_vertex_normals=False)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(verts.ravel())
+    params["faces"] = mi.UInt32(faces.ravel())
+    params.update()
+    return mesh
+
+
+def export_mesh(terrain: Terrain, path: str, frame: MeshFrame | None = None) -> str:
+    """Write the terrain mesh through trimesh (format from the suffix: .ply, .obj, ...)."""
+    import trimesh
+
+    verts, faces = mesh_arrays(terrain, frame)
+    used = np.unique(faces)
+    remap = np.full(verts.shape[0], -1, np.int64)
+    remap[used] = np.arange(used.size)
+    tm = trimesh.Trimesh(vertices=verts[used], faces=remap[faces], process=False)
+    tm.export(path)
+    return path

@@ -1,0 +1,113 @@
+"""EXR files: named float32/uint32 channels plus JSON metadata in the header.
+
+Every landsight product (camera frames, range scans, hazard and fused maps) is an
+EXR file written here. Channel names are the contract documented by each product;
+metadata (pose, sun, grid, seed, versions, ...) is one JSON document stored in the
+header attribute ``landsight`` so that any EXR reader can see it, and the grid of a
+map product additionally as ``grid`` so that alignment never depends on array shape.
+Writes are atomic: a temporary file in the same folder is renamed into place.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import OpenEXR
+
+from scenes.errors import InputError
+
+META_ATTRIBUTE = "landsight"
+
+
+def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
+              metadata: dict | None = None) -> Path:
+    """Write 2-D channels and a JSON metadata document to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination ``.exr`` file; its folder must exist.
+    channels : dict of str to ndarray, each shape (H, W)
+        float32 (float64 and bool are converted to float32) or uint32 arrays.
+    metadata : dict, optional
+        JSON-serialisable document stored in the ``landsight`` header attribute.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    path = Path(path)
+    if not channels:
+        raise InputError("channels", "at least one channel is required")
+    shape = None
+    out = {}
+    for name, arr in channels.items():
+        a = np.asarray(arr)
+        if a.ndim != 2:
+            raise InputError(f"channel {name!r}", f"must be 2-D, got shape {a.shape}")
+        if shape is None:
+            shape = a.shape
+        elif a.shape != shape:
+            raise InputError(f"channel {name!r}", f"shape {a.shape} differs from {shape}")
+        if a.dtype == np.uint32:
+            out[name] = np.ascontiguousarray(a)
+        elif a.dtype.kind in "iu":
+            if a.size and (a.min() < 0 or a.max() > np.iinfo(np.uint32).max):
+                raise InputError(f"channel {name!r}", "integer channel values must fit uint32")
+            out[name] = np.ascontiguousarray(a.astype(np.uint32))
+        else:
+            out[name] = np.ascontiguousarray(a.astype(np.float32))
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+              META_ATTRIBUTE: json.dumps(metadata or {}, sort_keys=True, default=_json_default)}
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.exr", dir=path.parent)
+    os.close(fd)
+    try:
+        OpenEXR.File(header, out).write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_exr(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
+    """Read an EXR file written by :func:`write_exr`.
+
+    Returns
+    -------
+    channels : dict of str to ndarray (H, W)
+    metadata : dict
+        The JSON document of the ``landsight`` header attribute (empty if absent).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(str(path), "file does not exist")
+    try:
+        with OpenEXR.File(str(path), separate_channels=True) as f:
+            raw = f.header().get(META_ATTRIBUTE, "{}")
+            channels = {name: np.array(ch.pixels) for name, ch in f.channels().items()}
+    except InputError:
+        raise
+    except Exception as exc:  # OpenEXR raises bare RuntimeError/OSError
+        raise InputError(str(path), f"not a readable EXR file ({exc})") from None
+    if isinstance(raw, bytes):
+        raw = raw.decode()
+    return channels, json.loads(raw)
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "to_dict"):
+        return obj.to_dict()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

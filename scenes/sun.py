@@ -1,0 +1,70 @@
+"""The sun as seen from the terrain: direction and irradiance.
+
+Azimuth is measured in degrees clockwise from north (+y) toward east (+x);
+elevation in degrees above the horizontal. The unit vector toward the sun is
+``s = (sin az cos el, cos az cos el, sin el)`` in the world ENU frame of
+:mod:`scenes.grid`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenes.errors import InputError, require_range
+
+#: Mean solar irradiance at Mars' mean distance (1.524 AU), W/m^2 - a default.
+MARS_SOLAR_IRRADIANCE_W_M2 = 586.2
+#: Solar angular diameter at 1 AU, degrees.
+SUN_ANGULAR_DIAMETER_1AU_DEG = 0.533
+
+
+@dataclass(frozen=True)
+class Sun:
+    """Sun direction and strength.
+
+    Parameters
+    ----------
+    elevation_deg : float
+        Above the horizon, in (0, 90].
+    azimuth_deg : float
+        Clockwise from north, any finite value (wrapped to [0, 360)).
+    irradiance_w_m2 : float
+        Irradiance on a surface facing the sun, W/m^2, > 0 (default: Mars mean).
+    sky_fraction : float
+        Weak diffuse sky term as a fraction of the direct irradiance, in [0, 1).
+    distance_au : float
+        Heliocentric distance (AU), sets the solar disc's angular size.
+    """
+
+    elevation_deg: float = 30.0
+    azimuth_deg: float = 135.0
+    irradiance_w_m2: float = MARS_SOLAR_IRRADIANCE_W_M2
+    sky_fraction: float = 0.0
+    distance_au: float = 1.524
+
+    def __post_init__(self) -> None:
+        require_range("sun_elevation_deg", self.elevation_deg, 0.0, 90.0, low_inclusive=False)
+        if not np.isfinite(self.azimuth_deg):
+            raise InputError("sun_azimuth_deg", f"must be finite, got {self.azimuth_deg!r}")
+        object.__setattr__(self, "azimuth_deg", float(self.azimuth_deg) % 360.0)
+        require_range("irradiance_w_m2", self.irradiance_w_m2, 0.0, None, low_inclusive=False)
+        require_range("sky_fraction", self.sky_fraction, 0.0, 1.0, high_inclusive=False)
+        require_range("distance_au", self.distance_au, 0.0, None, low_inclusive=False)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector from the ground toward the sun (world ENU), float64."""
+        az, el = np.radians(self.azimuth_deg), np.radians(self.elevation_deg)
+        return np.array([np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)])
+
+    @property
+    def angular_diameter_deg(self) -> float:
+        """Apparent solar disc diameter at ``distance_au``, degrees."""
+        return SUN_ANGULAR_DIAMETER_1AU_DEG / self.distance_au
+
+    def to_dict(self) -> dict:
+        return {"elevation_deg": self.elevation_deg, "azimuth_deg": self.azimuth_deg,
+                "irradiance_w_m2": self.irradiance_w_m2, "sky_fraction": self.sky_fraction,
+                "distance_au": self.distance_au}

@@ -1,0 +1,1 @@
+"""Studies: configs, sweeps, datasets, metrics, reports and the ``landsight`` CLI."""

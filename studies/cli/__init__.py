@@ -1,0 +1,61 @@
+"""The ``landsight`` command line.
+
+Each sub-command lives in its own module of this package and exposes
+``register(subparsers)``, which adds its parser and sets ``func(args) -> int``.
+Bad input raises :class:`scenes.errors.InputError`; it is reported here as one
+line naming the option and what is allowed, with exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from scenes.errors import InputError
+
+#: Sub-command modules, in the order ``--help`` lists them.
+COMMAND_MODULES = ("render", "demo", "hazard", "scan", "fuse", "select", "run", "report")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="landsight",
+        description="Sensor fidelity studies for safe spacecraft landing "
+                    "(Howard & Seraji 2004 multi-sensor terrain classification).",
+    )
+    parser.add_argument("--variant", default=None,
+                        help="Mitsuba variant (default: LANDSIGHT_VARIANT or the fastest that "
+                             "works here: cuda_ad_rgb, llvm_ad_rgb, scalar_rgb)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="render/ray-cast worker threads (default: all cores)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"studies.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"studies.cli.{name}":
+                continue  # command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"landsight {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"landsight {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
