@@ -48,7 +48,8 @@ class GeoGrid:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.cell_size_m) and self.cell_size_m > 0):
-            raise InputError("cell_size_m", f"must be a finite number > 0, got {self.cell_size_m!r}")
+            raise InputError("cell_size_m",
+                             f"must be a finite number > 0, got {self.cell_size_m!r}")
         if int(self.rows) < 1 or int(self.cols) < 1:
             raise InputError("shape", f"rows and cols must be >= 1, got {(self.rows, self.cols)}")
         if not (np.isfinite(self.origin_x_m) and np.isfinite(self.origin_y_m)):

@@ -48,7 +48,8 @@ def _rz(a: float) -> np.ndarray:
 _NADIR_FRAME = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]).T
 
 
-def attitude_matrix(roll_deg: float = 0.0, pitch_deg: float = 0.0, yaw_deg: float = 0.0) -> np.ndarray:
+def attitude_matrix(roll_deg: float = 0.0, pitch_deg: float = 0.0,
+                    yaw_deg: float = 0.0) -> np.ndarray:
     """World-from-nadir rotation ``Rz(yaw) Ry(-roll) Rx(pitch)`` (3 x 3, float64)."""
     return _rz(np.radians(yaw_deg)) @ _ry(-np.radians(roll_deg)) @ _rx(np.radians(pitch_deg))
 
