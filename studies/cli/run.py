@@ -1,0 +1,39 @@
+"""``landsight run STUDY.toml --out DIR``: run a study on dask.distributed."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run a study config (sweep) on Dask, resumable",
+                       description="Run every sample of a study TOML into --out. Finished "
+                                   "samples are skipped on a rerun; failed ones are retried.")
+    p.add_argument("study", help="study TOML file (see studies/configs/)")
+    p.add_argument("--out", required=True, help="output folder (created; reruns resume)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler, e.g. tcp://HOST:8786 "
+                        "(default: a LocalCluster on this machine)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster worker processes (default: one per core)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from scenes.errors import InputError
+    from studies.config import load_study
+    from studies.runner import run_study
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"must be >= 1, got {args.workers}")
+    study = load_study(args.study)
+    summary = run_study(study, args.out, scheduler=args.scheduler, workers=args.workers,
+                        progress=not args.no_progress, variant=args.variant)
+    print(f"study {study.name}: {summary.total} samples, {summary.done} run, "
+          f"{summary.skipped} already done, {summary.failed} failed "
+          f"in {summary.seconds:.1f} s")
+    for f in summary.failures:
+        print(f"  failed {f['sample_id']}: {f['error']}")
+    print(summary.out_dir)
+    return 1 if summary.failed else 0

@@ -1,0 +1,304 @@
+"""Study configuration: a strict, versioned TOML schema validated by pydantic.
+
+A study is one TOML file: terrain, lander, sun, spacecraft, sensors, rule sets,
+site-selection policy and a sweep over any of those fields. Unknown keys are
+errors; every value is range-checked; errors are reported as one line naming
+the dotted key and what is allowed (:class:`scenes.errors.InputError`).
+
+The sweep maps dotted keys (``"sun.elevation_deg"``) to a list of values or a
+range (``{start, stop, num}`` inclusive, or ``{start, stop, step}``), plus the
+special key ``"suite"`` (a list of sensor lists). It expands to the cartesian
+product, in the order the keys are written, each sample with a stable id.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from scenes.errors import InputError
+from studies.provenance import config_hash
+
+SCHEMA_VERSION = 1
+SENSOR_NAMES = ("camera", "lidar", "radar")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Angle = Annotated[float, Field(ge=-180, le=180)]
+
+
+class TerrainConfig(_Strict):
+    """A procedural terrain (``kind`` + ``seed``) or a real DEM (``dem``)."""
+
+    kind: Literal["default", "rockfield", "craters", "cliff", "flat"] = "default"
+    dem: str | None = None
+    seed: Annotated[int, Field(ge=0)] = 0
+    size_cells: Annotated[int, Field(ge=16, le=8192)] = 256
+    cell_size_m: Annotated[float, Field(gt=0, le=100)] = 0.5
+
+
+class LanderConfig(_Strict):
+    """Lander tolerances (METHOD.md section 9 defaults; this project's choice)."""
+
+    footprint_m: Annotated[float, Field(gt=0, le=50)] = 4.0
+    slope_limit_deg: Annotated[float, Field(gt=0, lt=90)] = 15.0
+    obstacle_limit_m: Annotated[float, Field(gt=0, le=10)] = 0.5
+
+
+class SunConfig(_Strict):
+    elevation_deg: Annotated[float, Field(gt=0, le=90)] = 30.0
+    azimuth_deg: Annotated[float, Field(ge=0, lt=360)] = 135.0
+    irradiance_w_m2: PositiveFloat = 586.2
+    sky_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
+
+
+class SpacecraftConfig(_Strict):
+    """Spacecraft reference origin above the terrain, and its attitude."""
+
+    altitude_m: Annotated[float, Field(gt=0, le=20000)] = 200.0
+    x_m: float = 0.0
+    y_m: float = 0.0
+    roll_deg: Angle = 0.0
+    pitch_deg: Angle = 0.0
+    yaw_deg: Angle = 0.0
+    attitude_jitter_deg: Annotated[float, Field(ge=0, le=10)] = 0.0
+
+
+class MountConfig(_Strict):
+    """Sensor mounting on the spacecraft (the paper's o_x, o_y, theta_x, theta_y)."""
+
+    offset_x_m: float = 0.0
+    offset_y_m: float = 0.0
+    offset_z_m: float = 0.0
+    roll_deg: Angle = 0.0
+    pitch_deg: Angle = 0.0
+    yaw_deg: Angle = 0.0
+
+
+class CameraConfig(_Strict):
+    resolution_px: Annotated[int, Field(ge=8, le=8192)] = 512
+    fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
+    ifov_mrad: Annotated[float, Field(gt=0, le=100)] | None = None
+    spp: Annotated[int, Field(ge=1, le=4096)] = 16
+    integrator: Literal["direct", "path"] = "direct"
+    albedo: Annotated[float, Field(ge=0, le=1)] = 0.25
+    window_m: Annotated[float, Field(gt=0)] | None = None
+    mount: MountConfig = MountConfig()
+
+
+class LidarConfig(_Strict):
+    beams: Annotated[int, Field(ge=1, le=4096)] = 128
+    fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
+    divergence_mrad: Annotated[float, Field(gt=0, le=100)] = 1.0
+    subrays: Annotated[int, Field(ge=1, le=1024)] = 16
+    noise_m: Annotated[float, Field(ge=0, le=10)] = 0.05
+    return_mode: Literal["first", "last", "strongest", "mean"] = "first"
+    cell_size_m: Annotated[float, Field(gt=0)] | None = None
+    mount: MountConfig = MountConfig()
+
+
+class RadarConfig(_Strict):
+    beams: Annotated[int, Field(ge=1, le=256)] = 8
+    beamwidth_deg: Annotated[float, Field(gt=0, le=45)] = 4.4
+    subrays: Annotated[int, Field(ge=1, le=65536)] = 1024
+    noise_m: Annotated[float, Field(ge=0, le=100)] = 0.5
+    range_mode: Literal["leading-edge", "centroid"] = "leading-edge"
+    cell_size_m: Annotated[float, Field(gt=0)] | None = None
+    mount: MountConfig = MountConfig()
+
+
+class SensorsConfig(_Strict):
+    camera: CameraConfig = CameraConfig()
+    lidar: LidarConfig = LidarConfig()
+    radar: RadarConfig = RadarConfig()
+
+
+class RulesConfig(_Strict):
+    """Rule sets by name (shipped TOML) or path."""
+
+    hazard: str = "table1"
+    camera: str = "camera"
+    certainty: Literal["paper", "sun-aware"] = "paper"
+    fusion_form: Literal["literal", "general"] = "literal"
+
+
+class SiteConfig(_Strict):
+    target_x_m: float = 0.0
+    target_y_m: float = 0.0
+    min_certainty: Annotated[float, Field(ge=0, le=1)] = 0.0
+    max_divert_m: Annotated[float, Field(gt=0)] | None = None
+
+
+class RangeSpec(_Strict):
+    start: float
+    stop: float
+    num: Annotated[int, Field(ge=1, le=100000)] | None = None
+    step: Annotated[float, Field(gt=0)] | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self) -> RangeSpec:
+        if (self.num is None) == (self.step is None):
+            raise ValueError("a range needs exactly one of 'num' or 'step'")
+        return self
+
+    def values(self) -> list[float]:
+        if self.num is not None:
+            if self.num == 1:
+                return [self.start]
+            return [self.start + (self.stop - self.start) * i / (self.num - 1)
+                    for i in range(self.num)]
+        n = int(math.floor((self.stop - self.start) / self.step + 1e-9)) + 1
+        return [self.start + i * self.step for i in range(max(n, 0))]
+
+
+class StudyConfig(_Strict):
+    """A whole study: the base sample plus the sweep."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")] = (
+        "study")
+    seed: Annotated[int, Field(ge=0)] = 0
+    suite: list[Literal["camera", "lidar", "radar"]] = ["camera", "lidar", "radar"]
+    terrain: TerrainConfig = TerrainConfig()
+    lander: LanderConfig = LanderConfig()
+    sun: SunConfig = SunConfig()
+    spacecraft: SpacecraftConfig = SpacecraftConfig()
+    sensors: SensorsConfig = SensorsConfig()
+    rules: RulesConfig = RulesConfig()
+    site: SiteConfig = SiteConfig()
+    sweep: dict[str, list[Any] | RangeSpec] = {}
+
+    @field_validator("suite")
+    @classmethod
+    def _suite(cls, v: list[str]) -> list[str]:
+        if not v:
+            raise ValueError("a suite needs at least one sensor")
+        if len(set(v)) != len(v):
+            raise ValueError("a sensor appears twice in the suite")
+        return v
+
+    def base_dict(self) -> dict:
+        """The config without the sweep, as plain data."""
+        d = self.model_dump(mode="json")
+        d.pop("sweep")
+        return d
+
+    def hash(self) -> str:
+        return config_hash(self.model_dump(mode="json"))
+
+
+def _format_validation_error(exc: ValidationError) -> InputError:
+    """The first pydantic error as one line: dotted key, then what is allowed."""
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"]) or "config"
+    if err.get("type") == "extra_forbidden":
+        return InputError(loc, "unknown key (not allowed by the study schema)")
+    if err.get("type") == "missing":
+        return InputError(loc, "required key is missing")
+    return InputError(loc, f"{err['msg']}, got {err.get('input')!r}")
+
+
+def parse_study(data: dict) -> StudyConfig:
+    """Validate a study document (already parsed TOML) strictly."""
+    try:
+        return StudyConfig.model_validate(data)
+    except ValidationError as exc:
+        raise _format_validation_error(exc) from None
+
+
+def load_study(path: str | Path) -> StudyConfig:
+    """Read and validate a study TOML file; relative DEM paths resolve against its folder."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(str(path), "study file does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(str(path), f"not valid TOML ({exc})") from None
+    dem = data.get("terrain", {}).get("dem") if isinstance(data.get("terrain"), dict) else None
+    if isinstance(dem, str) and not Path(dem).is_absolute():
+        data["terrain"]["dem"] = str((path.parent / dem).resolve())
+    study = parse_study(data)
+    check_dem_paths(study)
+    return study
+
+
+def check_dem_paths(study: StudyConfig) -> None:
+    for sample in expand_sweep(study):
+        dem = sample.config.terrain.dem
+        if dem is not None and not Path(dem).is_file():
+            raise InputError("terrain.dem", f"file does not exist: {dem}")
+
+
+class Sample(BaseModel):
+    """One expanded point of the sweep."""
+
+    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
+
+    index: int
+    sample_id: str
+    overrides: dict[str, Any]
+    config: StudyConfig
+
+
+def _set_dotted(d: dict, key: str, value: Any) -> None:
+    parts = key.split(".")
+    cur = d
+    for p in parts[:-1]:
+        if not isinstance(cur, dict) or p not in cur:
+            raise InputError(f"sweep.{key}", f"no such key {p!r} in the study schema")
+        cur = cur[p]
+    if not isinstance(cur, dict) or parts[-1] not in cur:
+        raise InputError(f"sweep.{key}", f"no such key {parts[-1]!r} in the study schema")
+    cur[parts[-1]] = value
+
+
+def _sample_id(index: int, overrides: dict) -> str:
+    return f"s{index:04d}-{config_hash(overrides)[:8]}"
+
+
+def expand_sweep(study: StudyConfig) -> list[Sample]:
+    """The cartesian product of the sweep, each sample validated on its own.
+
+    Raises
+    ------
+    InputError
+        A sweep key that is not in the schema, a value out of range, or a sweep
+        that expands to zero samples.
+    """
+    keys = list(study.sweep)
+    value_lists = []
+    for k in keys:
+        spec = study.sweep[k]
+        vals = spec.values() if isinstance(spec, RangeSpec) else list(spec)
+        if not vals:
+            raise InputError(f"sweep.{k}", "expands to zero values; give at least one")
+        value_lists.append(vals)
+    base = study.base_dict()
+    samples = []
+    for index, combo in enumerate(itertools.product(*value_lists)):
+        overrides = dict(zip(keys, combo, strict=True))
+        d = copy.deepcopy(base)
+        for k, v in overrides.items():
+            _set_dotted(d, k, v)
+        d["sweep"] = {}
+        try:
+            cfg = StudyConfig.model_validate(d)
+        except ValidationError as exc:
+            err = _format_validation_error(exc)
+            raise InputError(f"sweep: {err.field}", err.message) from None
+        samples.append(Sample(index=index, sample_id=_sample_id(index, overrides),
+                              overrides=overrides, config=cfg))
+    if not samples:
+        raise InputError("sweep", "expands to zero samples")
+    return samples

@@ -1,0 +1,88 @@
+"""The study-level manifest (one CSV row per finished sample) and DATASET.md."""
+
+from __future__ import annotations
+
+import io
+
+from studies.store import MANIFEST_FILE, StudyStore, atomic_write_bytes
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Nested dicts to one level with dotted keys; lists are kept as JSON-like strings."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{key}."))
+        elif isinstance(v, list | tuple):
+            out[key] = "+".join(map(str, v)) if all(isinstance(x, str) for x in v) else str(v)
+        else:
+            out[key] = v
+    return out
+
+
+def manifest_rows(store: StudyStore) -> list[dict]:
+    rows = []
+    for rec in store.records():
+        row = {"sample_id": rec["sample_id"], "index": rec["index"], "status": "done",
+               "seconds": rec.get("seconds"), "variant": rec.get("variant")}
+        row.update(flatten(rec.get("overrides", {}), "param."))
+        row.update(flatten(rec.get("metrics", {}), ""))
+        rows.append(row)
+    for fail in store.failures():
+        row = {"sample_id": fail["sample_id"], "status": "failed", "error": fail["error"]}
+        row.update(flatten(fail.get("overrides", {}), "param."))
+        rows.append(row)
+    return rows
+
+
+def write_manifest(store: StudyStore):
+    """Write ``manifest.csv`` atomically (readable with ``pandas.read_csv``)."""
+    import pandas as pd
+
+    df = pd.DataFrame(manifest_rows(store))
+    if "index" in df:
+        df = df.sort_values(["status", "sample_id"]).reset_index(drop=True)
+    buf = io.StringIO()
+    df.to_csv(buf, index=False)
+    return atomic_write_bytes(store.root / MANIFEST_FILE, buf.getvalue().encode())
+
+
+DATASET_MD = """# landsight study dataset
+
+Written by `landsight run`. Every file was written atomically; a sample is
+finished when its `record.json` exists.
+
+## Layout
+- `study.json`: the study config, its hash (`config_hash`), the expanded sample
+  list and provenance (package versions, git commit).
+- `manifest.csv`: one row per sample: `sample_id`, `status` (done / failed),
+  `param.*` (the swept parameters), metrics, timing, Mitsuba variant.
+  `pandas.read_csv("manifest.csv")`.
+- `samples/<sample_id>/`:
+  - `record.json`: resolved config, overrides, seed, metrics, provenance.
+  - `failed.json`: the error and traceback, when the sample raised.
+  - `camera.exr`: camera frame. Channels `R`, `G`, `B` (linear radiance,
+    W m^-2 sr^-1), `DN` (sensor counts), `range` (m, Euclidean from the camera
+    centre), `P.X`, `P.Y`, `P.Z` (hit point), `N.X`, `N.Y`, `N.Z` (surface normal),
+    `incidence_deg`, `shadow` (1 = hit point cannot see the sun), `label`
+    (ground-truth label id). `camera.png`: preview.
+  - `lidar.exr`, `radar.exr`: range scans, one pixel per beam. Channels `range`
+    (m), `valid` (1 = return), `P.X`, `P.Y`, `P.Z` (return point), `intensity`.
+  - `lidar_elevation.tif`, `radar_elevation.tif`: elevation maps (GeoTIFF,
+    nodata = UNKNOWN).
+  - `camera_hazard.exr`, `lidar_hazard.exr`, `radar_hazard.exr`: T-hazard maps.
+    Channel `T` (0..255, 255 = safe), `unknown` (1 = UNKNOWN), inputs such as
+    `slope_deg`, `roughness_m`, `intensity_std`; the grid in the header.
+  - `fused.exr`: F-hazard `H` (0..255), certainty `B` (0..1), `unknown`.
+  - `truth.exr`: ground truth on the fused grid: `T` (graded truth hazard),
+    `safe` (1 = truly safe for the lander), `slope_deg`, `obstacle_m`, `shadow`
+    (share of the cell in camera shadow), `unknown`.
+
+All maps are on north-up grids: row 0 is north; the header's `grid` gives the
+top-left corner (`origin_x_m`, `origin_y_m`) and `cell_size_m`, in metres.
+"""
+
+
+def write_dataset_docs(store: StudyStore):
+    return atomic_write_bytes(store.root / "DATASET.md", DATASET_MD.encode())

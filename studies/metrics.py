@@ -1,0 +1,147 @@
+"""Metrics of hazard maps against ground truth (cell level and site level).
+
+Classes follow the output sets of METHOD.md section 2: a hazard value belongs to
+the set of largest membership, i.e. UNSAFE below 42.5, VERY-RISKY below 127.5,
+RISKY below 212.5, SAFE from 212.5 (the crossovers of the default triangles).
+The binary call is "safe" for the SAFE class only (a default of this project).
+
+All functions take the prediction and the truth on the same grid; UNKNOWN cells
+of the prediction are excluded from rates and reported through ``coverage``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenes.errors import InputError
+
+CLASS_NAMES = ("UNSAFE", "VERY-RISKY", "RISKY", "SAFE")
+#: Crossovers of the default output triangles (peaks 0, 85, 170, 255).
+CLASS_EDGES = (42.5, 127.5, 212.5)
+SAFE_CLASS = 3
+
+
+def hazard_class(value: np.ndarray, edges=CLASS_EDGES) -> np.ndarray:
+    """Class index 0..3 (UNSAFE .. SAFE) of hazard values 0..255."""
+    return np.digitize(np.asarray(value, dtype=np.float64), edges).astype(np.int8)
+
+
+def confusion_matrix(pred_class: np.ndarray, true_class: np.ndarray, mask: np.ndarray | None = None,
+                     n_classes: int = 4) -> np.ndarray:
+    """Counts ``C[true, pred]`` over cells where ``mask`` is True (int64, n x n)."""
+    p = np.asarray(pred_class).ravel()
+    t = np.asarray(true_class).ravel()
+    if p.shape != t.shape:
+        raise InputError("pred_class", f"shape {np.shape(pred_class)} differs from truth "
+                                       f"{np.shape(true_class)}")
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool).ravel()
+        p, t = p[m], t[m]
+    return np.bincount(t.astype(np.int64) * n_classes + p.astype(np.int64),
+                       minlength=n_classes * n_classes).reshape(n_classes, n_classes)
+
+
+def _rate(num: int, den: int) -> float:
+    return float(num) / float(den) if den else float("nan")
+
+
+def cell_metrics(pred_value: np.ndarray, pred_unknown: np.ndarray, true_safe: np.ndarray,
+                 true_value: np.ndarray | None = None, truth_valid: np.ndarray | None = None
+                 ) -> dict:
+    """Cell-level scores of one hazard map.
+
+    Parameters
+    ----------
+    pred_value, pred_unknown : ndarray (rows, cols)
+        Predicted hazard 0..255 and its UNKNOWN mask.
+    true_safe : ndarray of bool (rows, cols)
+        Binary truth (lander-safe).
+    true_value : ndarray (rows, cols), optional
+        Graded truth hazard 0..255, for the 4-class confusion.
+    truth_valid : ndarray of bool, optional
+        Cells where the truth is defined (default all).
+
+    Returns
+    -------
+    dict
+        ``coverage`` (share not UNKNOWN), ``missed_hazard_rate`` (truly unsafe called
+        safe / truly unsafe), ``false_alarm_rate`` (truly safe called not safe / truly
+        safe), ``accuracy`` (binary), counts, and ``confusion`` (4 x 4 list) when
+        ``true_value`` is given.
+    """
+    valid = np.ones(np.shape(true_safe), bool) if truth_valid is None else np.asarray(
+        truth_valid, bool)
+    known = valid & ~np.asarray(pred_unknown, bool)
+    pred_safe = hazard_class(pred_value) == SAFE_CLASS
+    ts = np.asarray(true_safe, bool)
+    unsafe_n = int((known & ~ts).sum())
+    safe_n = int((known & ts).sum())
+    missed = int((known & ~ts & pred_safe).sum())
+    false_alarm = int((known & ts & ~pred_safe).sum())
+    out = {
+        "coverage": _rate(int(known.sum()), int(valid.sum())),
+        "missed_hazard_rate": _rate(missed, unsafe_n),
+        "false_alarm_rate": _rate(false_alarm, safe_n),
+        "accuracy": _rate(int((known & (pred_safe == ts)).sum()), int(known.sum())),
+        "n_known": int(known.sum()), "n_truly_unsafe": unsafe_n, "n_truly_safe": safe_n,
+    }
+    if true_value is not None:
+        cm = confusion_matrix(hazard_class(pred_value), hazard_class(true_value), known)
+        out["confusion"] = cm.tolist()
+    return out
+
+
+def shadow_misclassification(pred_value: np.ndarray, pred_unknown: np.ndarray,
+                             true_safe: np.ndarray, shadow: np.ndarray) -> dict:
+    """Among truly safe cells, the share called not safe in shadow and when lit.
+
+    Parameters
+    ----------
+    shadow : ndarray of bool (rows, cols)
+        True where the cell is in shadow (ground truth from the renderer).
+    """
+    known = ~np.asarray(pred_unknown, bool)
+    ts = np.asarray(true_safe, bool)
+    sh = np.asarray(shadow, bool)
+    not_safe = hazard_class(pred_value) != SAFE_CLASS
+    in_sh = known & ts & sh
+    lit = known & ts & ~sh
+    return {"shadowed_safe_called_unsafe": _rate(int((in_sh & not_safe).sum()), int(in_sh.sum())),
+            "lit_safe_called_unsafe": _rate(int((lit & not_safe).sum()), int(lit.sum())),
+            "n_shadowed_safe": int(in_sh.sum()), "n_lit_safe": int(lit.sum())}
+
+
+def footprint_truly_safe(true_safe: np.ndarray, grid, x_m: float, y_m: float,
+                         footprint_m: float, truth_valid: np.ndarray | None = None) -> bool:
+    """Whether every truth cell whose centre lies in the footprint disc is safe.
+
+    Cells outside the grid or where the truth is undefined count as not safe.
+    """
+    xs, ys = grid.meshgrid()
+    inside = (xs - x_m) ** 2 + (ys - y_m) ** 2 <= (0.5 * footprint_m) ** 2
+    if not inside.any():
+        r, c = grid.rc_of(x_m, y_m)
+        if not (0 <= r < grid.rows and 0 <= c < grid.cols):
+            return False
+        inside = np.zeros(grid.shape, bool)
+        inside[r, c] = True
+    # a footprint reaching past the map edge is not known to be safe
+    x0, y0, x1, y1 = grid.bounds
+    r = 0.5 * footprint_m
+    if x_m - r < x0 or x_m + r > x1 or y_m - r < y0 or y_m + r > y1:
+        return False
+    ok = np.asarray(true_safe, bool)
+    if truth_valid is not None:
+        ok = ok & np.asarray(truth_valid, bool)
+    return bool(ok[inside].all())
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (default 95 %)."""
+    if n <= 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (float(centre - half), float(centre + half))

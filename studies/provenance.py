@@ -1,0 +1,57 @@
+"""Provenance: what produced an output (config hash, versions, git commit, variant)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import subprocess
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+
+_PACKAGES = ("landsight", "mitsuba", "drjit", "numpy", "scipy", "opencv-contrib-python-headless",
+             "OpenEXR", "rasterio", "pydantic", "dask", "distributed")
+
+
+def canonical_json(obj) -> str:
+    """Key-sorted, compact JSON: the form that is hashed."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def config_hash(obj) -> str:
+    """SHA-256 (hex, first 16 characters) of the canonical JSON of ``obj``."""
+    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=1)
+def package_versions() -> dict[str, str]:
+    out = {}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    out["python"] = platform.python_version()
+    return out
+
+
+@lru_cache(maxsize=1)
+def git_commit() -> str | None:
+    """The project's git commit (with ``-dirty`` when the tree has changes), or None."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                             text=True, timeout=10)
+        if sha.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, timeout=10)
+        return sha.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+
+
+def provenance(variant: str | None = None) -> dict:
+    """Versions, git commit and Mitsuba variant, for output headers and records."""
+    return {"versions": package_versions(), "git_commit": git_commit(), "variant": variant}

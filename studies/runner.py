@@ -1,0 +1,193 @@
+"""Run a study: every sample is a task on dask.distributed.
+
+By default an in-process :class:`distributed.LocalCluster` sized to the machine
+(one single-threaded worker process per core: Mitsuba renders are bit-identical
+only single-threaded, and one-thread workers use the cores just as well); with
+``scheduler="tcp://HOST:PORT"`` an existing cluster (for example one started by
+dask-jobqueue on Slurm). Workers write each sample's files straight into the
+output folder, so on a cluster ``--out`` must be on a filesystem they share.
+
+Finished samples (``record.json`` present) are skipped on a rerun; a sample that
+raises is recorded in ``failed.json`` and the others go on.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from scenes.errors import InputError
+from studies.config import Sample, StudyConfig, expand_sweep
+from studies.provenance import provenance
+from studies.store import FAILED_FILE, RECORD_FILE, StudyStore, atomic_write_json
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a run did."""
+
+    out_dir: Path
+    total: int
+    done: int
+    skipped: int
+    failed: int
+    seconds: float
+    failures: list = field(default_factory=list)
+
+
+def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
+                   threads: int = 1) -> dict:
+    """Run one sample in this process and write its files; never raises for sample errors.
+
+    Returns
+    -------
+    dict
+        ``{"sample_id", "status": "done"|"skipped"|"failed", "seconds", "error"?}``
+    """
+    from renderers.backend import set_variant
+    from studies.pipeline import run_sample
+
+    sample = Sample.model_validate(sample_doc)
+    store = StudyStore(out_dir)
+    sid = sample.sample_id
+    sdir = store.sample_dir(sid)
+    if store.is_finished(sid):
+        return {"sample_id": sid, "status": "skipped", "seconds": 0.0}
+    sdir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    try:
+        used_variant = set_variant(variant, threads=threads)
+        record = run_sample(sample, sdir)
+        seconds = time.perf_counter() - t0
+        record = {"sample_id": sid, "index": sample.index, "overrides": sample.overrides,
+                  "config": sample.config.model_dump(mode="json"), "seconds": seconds,
+                  **provenance(used_variant), **record}
+        atomic_write_json(sdir / RECORD_FILE, record)
+        (sdir / FAILED_FILE).unlink(missing_ok=True)
+        return {"sample_id": sid, "status": "done", "seconds": seconds}
+    except Exception as exc:  # a failed sample must not stop the study
+        seconds = time.perf_counter() - t0
+        atomic_write_json(sdir / FAILED_FILE, {
+            "sample_id": sid, "overrides": sample.overrides, "error": f"{type(exc).__name__}: "
+            f"{exc}", "traceback": traceback.format_exc(), "seconds": seconds})
+        return {"sample_id": sid, "status": "failed", "seconds": seconds,
+                "error": f"{type(exc).__name__}: {exc}"}
+
+
+def study_document(study: StudyConfig, samples: list[Sample]) -> dict:
+    return {"name": study.name, "config_hash": study.hash(), "schema_version":
+            study.schema_version, "config": study.model_dump(mode="json"),
+            "samples": [{"sample_id": s.sample_id, "index": s.index, "overrides": s.overrides}
+                        for s in samples], **provenance()}
+
+
+def prepare(study: StudyConfig, out_dir: str | os.PathLike) -> tuple[StudyStore, list[Sample]]:
+    """Validate, expand and bind the output folder; raises InputError before writing."""
+    samples = expand_sweep(study)
+    store = StudyStore(out_dir)
+    store.check_compatible(study.hash())
+    store.initialise(study_document(study, samples))
+    return store, samples
+
+
+def _make_client(scheduler: str | None, workers: int | None, n_tasks: int):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--scheduler", f"cannot reach Dask scheduler {scheduler} "
+                                            f"({exc})") from None
+    n = workers or os.cpu_count() or 1
+    n = max(1, min(n, n_tasks))
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def run_study(study: StudyConfig, out_dir: str | os.PathLike, scheduler: str | None = None,
+              workers: int | None = None, progress: bool = True,
+              variant: str | None = None) -> RunSummary:
+    """Run every unfinished sample of ``study`` into ``out_dir`` and write the manifest.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of an existing Dask scheduler; default: a LocalCluster.
+    workers : int, optional
+        LocalCluster worker processes (default: the number of cores).
+    variant : str, optional
+        Mitsuba variant for the workers (default: automatic, see renderers.backend).
+    """
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    from studies.manifest import write_dataset_docs, write_manifest
+
+    t0 = time.perf_counter()
+    store, samples = prepare(study, out_dir)
+    pending = [s for s in samples if not store.is_finished(s.sample_id)]
+    skipped = len(samples) - len(pending)
+    done = failed = 0
+    failures = []
+    bar = tqdm(total=len(samples), initial=skipped, desc=f"study {study.name}", unit="sample",
+               disable=not progress, dynamic_ncols=True)
+    bar.set_postfix(done=skipped, failed=0, remaining=len(pending))
+    if pending:
+        client, cluster = _make_client(scheduler, workers, len(pending))
+        try:
+            futures = {client.submit(execute_sample, s.model_dump(mode="json"), str(store.root),
+                                     variant, 1, key=f"landsight-{study.hash()}-{s.sample_id}",
+                                     pure=False): s.sample_id for s in pending}
+            for fut in as_completed(list(futures)):
+                try:
+                    res = fut.result()
+                except Exception as exc:  # worker died: the sample is failed, not the study
+                    res = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                           "sample_id": futures[fut]}
+                if res["status"] == "failed":
+                    failed += 1
+                    failures.append(res)
+                else:
+                    done += 1
+                bar.update(1)
+                bar.set_postfix(done=skipped + done, failed=failed,
+                                remaining=len(pending) - done - failed)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    bar.close()
+    write_manifest(store)
+    write_dataset_docs(store)
+    return RunSummary(out_dir=store.root, total=len(samples), done=done, skipped=skipped,
+                      failed=failed, seconds=time.perf_counter() - t0, failures=failures)
+
+
+def run_study_inline(study: StudyConfig, out_dir: str | os.PathLike, threads: int | None = None,
+                     variant: str | None = None) -> RunSummary:
+    """The same samples in a plain in-process loop (no Dask): the benchmark's baseline."""
+    from studies.manifest import write_dataset_docs, write_manifest
+
+    t0 = time.perf_counter()
+    store, samples = prepare(study, out_dir)
+    done = skipped = failed = 0
+    failures = []
+    for s in samples:
+        res = execute_sample(s.model_dump(mode="json"), str(store.root), variant,
+                             threads or os.cpu_count() or 1)
+        if res["status"] == "done":
+            done += 1
+        elif res["status"] == "skipped":
+            skipped += 1
+        else:
+            failed += 1
+            failures.append(res)
+    write_manifest(store)
+    write_dataset_docs(store)
+    return RunSummary(out_dir=store.root, total=len(samples), done=done, skipped=skipped,
+                      failed=failed, seconds=time.perf_counter() - t0, failures=failures)

@@ -1,0 +1,58 @@
+"""Study config validation and sweep expansion."""
+
+import itertools
+
+import pytest
+
+from scenes.errors import InputError
+from studies.config import expand_sweep, load_study, parse_study
+
+
+def test_sweep_is_cartesian_product_in_key_order():
+    elev = [5, 10, 30]
+    study = parse_study({"sweep": {"sun.elevation_deg": elev,
+                                   "spacecraft.altitude_m": {"start": 100, "stop": 400, "num": 4},
+                                   "suite": [["camera", "lidar", "radar"], ["lidar", "radar"]]}})
+    samples = expand_sweep(study)
+    expected = list(itertools.product(elev, [100.0, 200.0, 300.0, 400.0],
+                                      [["camera", "lidar", "radar"], ["lidar", "radar"]]))
+    assert len(samples) == 24
+    for s, (e, a, suite) in zip(samples, expected, strict=True):
+        assert s.config.sun.elevation_deg == e
+        assert s.config.spacecraft.altitude_m == a
+        assert s.config.suite == suite
+    ids = [s.sample_id for s in samples]
+    assert len(set(ids)) == len(ids)
+    assert all(i.replace("-", "").isalnum() for i in ids)  # safe file names
+    # stable: the same config gives the same ids
+    assert ids == [s.sample_id for s in expand_sweep(parse_study(study.model_dump()))]
+
+
+def test_step_range_values():
+    study = parse_study({"sweep": {"sun.elevation_deg": {"start": 10, "stop": 25, "step": 5}}})
+    assert [s.config.sun.elevation_deg for s in expand_sweep(study)] == [10, 15, 20, 25]
+
+
+@pytest.mark.parametrize("doc, key", [
+    ({"bogus": 1}, "bogus"),
+    ({"sun": {"elevation_deg": 0}}, "sun.elevation_deg"),
+    ({"sun": {"elevation_deg": "high"}}, "sun.elevation_deg"),
+    ({"sensors": {"lidar": {"beams": 0}}}, "sensors.lidar.beams"),
+    ({"terrain": {"kind": "moon"}}, "terrain.kind"),
+    ({"sweep": {"sun.elevation_deg": []}}, "sweep.sun.elevation_deg"),
+    ({"sweep": {"sun.nope": [1]}}, "sweep.sun.nope"),
+    ({"sweep": {"spacecraft.altitude_m": [100, -5]}}, "spacecraft.altitude_m"),
+    ({"schema_version": 2}, "schema_version"),
+])
+def test_bad_input_names_the_key(doc, key):
+    with pytest.raises(InputError) as err:
+        expand_sweep(parse_study(doc))
+    assert key in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_missing_dem_path(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[terrain]\ndem = "nowhere.tif"\n')
+    with pytest.raises(InputError, match="terrain.dem"):
+        load_study(f)
