@@ -1,0 +1,248 @@
+"""Real DEM loading (GeoTIFF, PDS3, ISIS3, PDS4) and save_geotiff round trips.
+
+The two shared DEMs are checked against the numbers stated in
+``shared/data/real/SOURCES.md`` and the GeoTIFF tags read with Pillow (an
+independent TIFF reader).
+"""
+
+import numpy as np
+import pytest
+import rasterio
+from affine import Affine
+from PIL import Image
+
+from scenes.dem import load_dem, save_geotiff
+from scenes.errors import InputError
+from scenes.grid import GeoGrid
+
+MARS_EQC = ("+proj=eqc +lat_ts=0 +lat_0=0 +lon_0=0 +x_0=0 +y_0=0 +R=3396190 +units=m +no_defs")
+
+
+def _tiff_origin_and_scale(path):
+    """Upper-left corner and pixel size from GeoTIFF tags 33922/33550, via Pillow."""
+    tags = Image.open(path).tag_v2
+    sx, sy, _ = tags[33550]
+    i, j, _, x, y, _ = tags[33922]
+    return (x - i * sx, y + j * sy), (sx, sy)
+
+
+def _slope_deg(z, h):
+    gy, gx = np.gradient(z.astype(float), h)
+    return np.degrees(np.arctan(np.hypot(gx, gy)))
+
+
+def test_mars_gale(real_data):
+    path = real_data / "mars_gale_1m" / "dem.tif"
+    t = load_dem(path)
+    assert t.shape == (337, 348)  # 348 x 337 pixels (cols x rows)
+    assert t.grid.cell_size_m == 1.0
+    (x0, y0), (sx, sy) = _tiff_origin_and_scale(path)
+    assert (sx, sy) == (1.0, 1.0)
+    assert (t.grid.origin_x_m, t.grid.origin_y_m) == (x0, y0)
+    xmin, ymin, xmax, ymax = t.grid.bounds
+    assert (xmax - xmin, ymax - ymin) == (348.0, 337.0)
+    lo, hi = t.elevation_range_m()
+    assert lo == pytest.approx(-4472.7, abs=0.05) and hi == pytest.approx(-4437.9, abs=0.05)
+    assert not t.nodata_mask.any()  # nodata -32767, none present
+    assert t.metadata["nodata"] == -32767.0
+    assert "3396190" in t.metadata["crs_wkt"]
+    assert t.metadata["source"].endswith("mars_gale_1m/dem.tif")
+    # Slope statistics stated in SOURCES.md (pin the cell size and elevations together).
+    s = _slope_deg(t.elevation_m, t.grid.cell_size_m)
+    assert s.mean() == pytest.approx(8.0, abs=1.0)
+    assert np.percentile(s, 95) == pytest.approx(18.0, abs=1.5)
+
+
+def test_moon_shoemaker(real_data):
+    path = real_data / "moon_shoemaker_5m" / "dem.tif"
+    t = load_dem(path)
+    assert t.shape == (256, 256)
+    assert t.grid.cell_size_m == 5.0
+    (x0, y0), _ = _tiff_origin_and_scale(path)
+    assert (t.grid.origin_x_m, t.grid.origin_y_m) == (x0, y0)
+    assert (t.grid.width_m, t.grid.height_m) == (1280.0, 1280.0)
+    lo, hi = t.elevation_range_m()
+    assert lo == pytest.approx(467.7, abs=0.05) and hi == pytest.approx(593.4, abs=0.05)
+    assert not t.nodata_mask.any()
+    assert "1737400" in t.metadata["crs_wkt"]
+    s = _slope_deg(t.elevation_m, t.grid.cell_size_m)
+    assert s.mean() == pytest.approx(5.0, abs=1.0)
+    assert s.max() == pytest.approx(28.0, abs=1.5)
+
+
+def test_save_load_round_trip(tmp_path):
+    g = GeoGrid(origin_x_m=-123.25, origin_y_m=456.5, cell_size_m=0.75, rows=13, cols=17)
+    rng = np.random.default_rng(0)
+    z = rng.normal(-4000.0, 30.0, g.shape).astype(np.float32)
+    mask = rng.random(g.shape) < 0.2
+    out = save_geotiff(tmp_path / "m.tif", z, g, nodata_mask=mask, crs=MARS_EQC)
+    t = load_dem(out)
+    assert t.grid == g
+    np.testing.assert_array_equal(t.nodata_mask, mask)
+    np.testing.assert_array_equal(t.elevation_m[~mask], z[~mask])
+    np.testing.assert_array_equal(t.labels[mask], -1)
+    assert rasterio.crs.CRS.from_user_input(t.metadata["crs_wkt"]) == \
+        rasterio.crs.CRS.from_proj4(MARS_EQC)
+    # Written as float32 with NaN nodata, read back by rasterio itself.
+    with rasterio.open(out) as ds:
+        assert ds.dtypes == ("float32",) and np.isnan(ds.nodata)
+        assert np.isnan(ds.read(1)[mask]).all()
+    # The file's own CRS can be written back from metadata (maps of a real DEM).
+    save_geotiff(tmp_path / "again.tif", t.elevation_m, t.grid, t.nodata_mask,
+                 crs=t.metadata["crs_wkt"])
+    t2 = load_dem(tmp_path / "again.tif")
+    np.testing.assert_array_equal(t2.elevation_m, t.elevation_m)
+    assert not list(tmp_path.glob(".*"))  # no temporary files left
+
+
+def test_save_without_crs_and_nonfinite_values(tmp_path):
+    g = GeoGrid.centered(4, 5, 2.0)
+    z = np.arange(20, dtype=np.float64).reshape(4, 5)
+    z[2, 3] = np.inf
+    t = load_dem(save_geotiff(tmp_path / "a.tif", z, g))
+    assert t.metadata["crs"] == ""
+    assert t.nodata_mask.sum() == 1 and t.nodata_mask[2, 3]
+
+
+def _write(path, data, transform, nodata=None, driver="GTiff", crs=MARS_EQC):
+    with rasterio.open(path, "w", driver=driver, width=data.shape[1], height=data.shape[0],
+                       count=1, dtype=data.dtype.name, transform=transform, crs=crs,
+                       nodata=nodata) as ds:
+        ds.write(data, 1)
+    return path
+
+
+def test_finite_nodata_value_becomes_mask(tmp_path):
+    data = np.full((5, 6), 10.0, np.float32)
+    data[0, 0] = data[4, 5] = -32767.0
+    t = load_dem(_write(tmp_path / "n.tif", data, Affine(1, 0, 0, 0, -1, 5), nodata=-32767.0))
+    assert t.nodata_mask.sum() == 2 and t.nodata_mask[0, 0] and t.nodata_mask[4, 5]
+    assert t.elevation_range_m() == (10.0, 10.0)
+
+
+def test_isis3_cube(tmp_path):
+    data = (np.arange(12, dtype=np.float32).reshape(3, 4) - 2000.0)
+    isis_null = np.float32(-3.4028226550889045e38)  # ISIS "NULL" special pixel
+    data[1, 1] = isis_null
+    path = _write(tmp_path / "d.cub", data, Affine(2.0, 0, 100.0, 0, -2.0, 50.0),
+                  nodata=float(isis_null), driver="ISIS3")
+    t = load_dem(path)
+    assert t.metadata["driver"] == "ISIS3"
+    assert t.grid == GeoGrid(100.0, 50.0, 2.0, 3, 4)
+    assert t.nodata_mask.sum() == 1 and t.nodata_mask[1, 1]
+    np.testing.assert_array_equal(t.elevation_m[~t.nodata_mask], data[data != isis_null])
+
+
+def test_pds4_product(tmp_path):
+    data = np.linspace(0.0, 1.0, 20, dtype=np.float32).reshape(4, 5)
+    path = _write(tmp_path / "d.xml", data, Affine(3.0, 0, -7.5, 0, -3.0, 6.0), driver="PDS4")
+    t = load_dem(path)
+    assert t.metadata["driver"] == "PDS4"
+    assert t.grid == GeoGrid(-7.5, 6.0, 3.0, 4, 5)
+    np.testing.assert_array_equal(t.elevation_m, data)
+
+
+def test_pds3_img_with_scaling_and_missing_constant(tmp_path):
+    # A hand-written PDS3 detached label over raw little-endian int16 samples;
+    # value = SCALING_FACTOR * DN + OFFSET, MISSING_CONSTANT -> nodata.
+    rows, cols = 4, 5
+    dn = np.arange(rows * cols, dtype="<i2").reshape(rows, cols) * 10
+    dn[2, 1] = -32768
+    dn.tofile(tmp_path / "dem.img")
+    (tmp_path / "dem.lbl").write_text(f"""PDS_VERSION_ID = PDS3
+RECORD_TYPE = FIXED_LENGTH
+RECORD_BYTES = {cols * 2}
+FILE_RECORDS = {rows}
+^IMAGE = "dem.img"
+OBJECT = IMAGE
+  LINES = {rows}
+  LINE_SAMPLES = {cols}
+  SAMPLE_TYPE = LSB_INTEGER
+  SAMPLE_BITS = 16
+  BANDS = 1
+  MISSING_CONSTANT = -32768
+  SCALING_FACTOR = 0.5
+  OFFSET = -1000.0
+END_OBJECT = IMAGE
+OBJECT = IMAGE_MAP_PROJECTION
+  MAP_PROJECTION_TYPE = "EQUIRECTANGULAR"
+  A_AXIS_RADIUS = 3396.19 <KM>
+  B_AXIS_RADIUS = 3396.19 <KM>
+  C_AXIS_RADIUS = 3396.19 <KM>
+  CENTER_LATITUDE = 0.0 <DEG>
+  CENTER_LONGITUDE = 0.0 <DEG>
+  LINE_PROJECTION_OFFSET = 10.5 <PIXEL>
+  SAMPLE_PROJECTION_OFFSET = -20.5 <PIXEL>
+  MAP_SCALE = 0.002 <KM/PIXEL>
+  POSITIVE_LONGITUDE_DIRECTION = EAST
+END_OBJECT = IMAGE_MAP_PROJECTION
+END
+""")
+    t = load_dem(tmp_path / "dem.lbl")
+    assert t.metadata["driver"] == "PDS"
+    assert t.shape == (rows, cols)
+    assert t.grid.cell_size_m == 2.0  # MAP_SCALE 0.002 km/pixel
+    assert t.nodata_mask.sum() == 1 and t.nodata_mask[2, 1]
+    expected = 0.5 * dn.astype(float) - 1000.0
+    np.testing.assert_allclose(t.elevation_m[~t.nodata_mask], expected[dn != -32768])
+    assert "3396190" in t.metadata["crs_wkt"]
+
+
+def test_missing_and_unreadable(tmp_path):
+    with pytest.raises(InputError) as err:
+        load_dem(tmp_path / "nope.tif")
+    assert err.value.field == "--dem" and "not found" in err.value.message
+    bad = tmp_path / "bad.tif"
+    bad.write_text("not a raster")
+    with pytest.raises(InputError) as err:
+        load_dem(bad)
+    assert err.value.field == "--dem" and "cannot read" in err.value.message
+    with pytest.raises(InputError) as err:
+        load_dem(tmp_path)
+    assert err.value.field == "--dem"
+
+
+def test_too_small_all_nodata_and_bad_band(tmp_path):
+    one_row = _write(tmp_path / "r.tif", np.ones((1, 5), np.float32), Affine(1, 0, 10, 0, -1, 20))
+    with pytest.raises(InputError) as err:
+        load_dem(one_row)
+    assert err.value.field == "--dem" and "2 x 2" in err.value.message
+    empty = _write(tmp_path / "e.tif", np.full((3, 3), -9999.0, np.float32),
+                   Affine(1, 0, 10, 0, -1, 20), nodata=-9999.0)
+    with pytest.raises(InputError) as err:
+        load_dem(empty)
+    assert err.value.field == "--dem" and "nodata" in err.value.message
+    ok = _write(tmp_path / "ok.tif", np.ones((3, 3), np.float32), Affine(1, 0, 10, 0, -1, 20))
+    with pytest.raises(InputError) as err:
+        load_dem(ok, band=2)
+    assert err.value.field == "band"
+
+
+@pytest.mark.filterwarnings("ignore::rasterio.errors.NotGeoreferencedWarning")
+@pytest.mark.parametrize("transform", [
+    Affine(1.0, 0.0, 0.0, 0.0, -2.0, 0.0),   # non-square cells
+    Affine(1.0, 0.2, 0.0, 0.1, -1.0, 0.0),   # rotated
+    Affine(1.0, 0.0, 0.0, 0.0, 1.0, 0.0),    # no georeferencing (identity)
+])
+def test_bad_cells(tmp_path, transform):
+    path = _write(tmp_path / "c.tif", np.ones((3, 3), np.float32), transform)
+    with pytest.raises(InputError) as err:
+        load_dem(path)
+    assert err.value.field == "--dem"
+
+
+def test_save_geotiff_bad_inputs(tmp_path):
+    g = GeoGrid.centered(3, 3, 1.0)
+    with pytest.raises(InputError):
+        save_geotiff(tmp_path / "a.tif", np.zeros((3, 3, 2)), g)
+    with pytest.raises(InputError):
+        save_geotiff(tmp_path / "a.tif", np.zeros((3, 4)), g)
+    with pytest.raises(InputError):
+        save_geotiff(tmp_path / "a.tif", np.zeros((3, 3)), g, nodata_mask=np.zeros((2, 2), bool))
+    with pytest.raises(InputError) as err:
+        save_geotiff(tmp_path / "a.tif", np.zeros((3, 3)), g, crs="not a crs at all")
+    assert err.value.field == "crs"
+    with pytest.raises(InputError) as err:
+        save_geotiff(tmp_path / "no" / "a.tif", np.zeros((3, 3)), g)
+    assert err.value.field == "path"
+    assert not list(tmp_path.iterdir())
