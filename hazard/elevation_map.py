@@ -1,0 +1,265 @@
+"""Elevation maps: range-sensor points gridded onto a georeferenced grid.
+
+The first step of the paper's lidar and radar hazard maps (Howard & Seraji 2004,
+section II-B; METHOD.md section 3): range data become an elevation map on a grid,
+whose cells then get a plane fit for slope and roughness. Plain numpy - no Mitsuba - so
+that real sensor point clouds go through exactly the same code as simulated ones.
+
+* Each point falls in the cell containing it (:meth:`scenes.grid.GeoGrid.rc_of`);
+  points outside the grid are ignored.
+* Per cell the mean, min or max of its points' ``z`` is the elevation.
+* Cells without a point are UNKNOWN (a boolean mask; the elevation there is 0 and
+  meaningless).
+* Hole filling is off by default. When on, only holes - UNKNOWN regions enclosed by
+  known cells, not the unobserved area around the footprint - are filled, by linear
+  interpolation from the surrounding known cells (nearest known cell where the
+  interpolation is undefined), optionally only up to ``max_hole_cells`` cells per hole;
+  filled cells stay marked in a separate ``filled`` mask and are no longer UNKNOWN.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError
+from scenes.grid import GeoGrid
+
+REDUCERS = ("mean", "min", "max")
+
+
+@dataclass(frozen=True, eq=False)
+class ElevationMap:
+    """Gridded elevation with UNKNOWN and filled masks.
+
+    Parameters
+    ----------
+    elevation_m : ndarray, shape (rows, cols), float32
+        World ``z`` (m) per cell; 0 under ``unknown``.
+    unknown : ndarray of bool, shape (rows, cols)
+        True where no point fell (and the cell was not filled).
+    filled : ndarray of bool, shape (rows, cols)
+        True where the value comes from hole filling (never True where ``count > 0``).
+    count : ndarray of int32, shape (rows, cols)
+        Points per cell.
+    grid : GeoGrid
+    reducer : str
+        How points in a cell were combined (:data:`REDUCERS`).
+    metadata : dict
+        Provenance (sensor, pose, ...), JSON-serialisable.
+    """
+
+    elevation_m: np.ndarray
+    unknown: np.ndarray
+    filled: np.ndarray
+    count: np.ndarray
+    grid: GeoGrid
+    reducer: str = "mean"
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name, dtype in (("elevation_m", np.float32), ("unknown", bool), ("filled", bool),
+                            ("count", np.int32)):
+            a = np.asarray(getattr(self, name), dtype=dtype)
+            self.grid.check_array(a, name)
+            object.__setattr__(self, name, a)
+        object.__setattr__(self, "elevation_m",
+                           np.where(self.unknown, np.float32(0), self.elevation_m))
+
+    @property
+    def known(self) -> np.ndarray:
+        return ~self.unknown
+
+    @property
+    def coverage(self) -> float:
+        """Share of cells that are not UNKNOWN."""
+        return float(self.known.mean())
+
+    def masked(self) -> np.ma.MaskedArray:
+        """The elevations as a numpy masked array (mask = UNKNOWN)."""
+        return np.ma.MaskedArray(self.elevation_m, mask=self.unknown)
+
+
+def grid_covering(x_m, y_m, cell_size_m: float, margin_m: float = 0.0) -> GeoGrid:
+    """The smallest grid of ``cell_size_m`` cells, with edges on multiples of the cell size,
+    covering every point plus ``margin_m``.
+
+    Snapping the edges to the cell size makes maps of one cell size from different
+    frames or sensors share cell boundaries.
+
+    Raises
+    ------
+    InputError
+        Without any finite point, or for a cell size that is not > 0.
+    """
+    if not (np.isfinite(cell_size_m) and cell_size_m > 0):
+        raise InputError("cell_size_m", f"must be a finite number > 0, got {cell_size_m!r}")
+    x = np.asarray(x_m, dtype=np.float64).ravel()
+    y = np.asarray(y_m, dtype=np.float64).ravel()
+    ok = np.isfinite(x) & np.isfinite(y)
+    if not ok.any():
+        raise InputError("points", "no finite point to cover")
+    x, y = x[ok], y[ok]
+    c = float(cell_size_m)
+    # GeoGrid.contains keeps xmin <= x < xmax and ymin < y <= ymax
+    xmin = np.floor((x.min() - margin_m) / c) * c
+    xmax = (np.floor((x.max() + margin_m) / c) + 1) * c
+    ymin = (np.ceil((y.min() - margin_m) / c) - 1) * c
+    ymax = np.ceil((y.max() + margin_m) / c) * c
+    cols = max(1, int(round((xmax - xmin) / c)))
+    rows = max(1, int(round((ymax - ymin) / c)))
+    return GeoGrid(float(xmin), float(ymax), c, rows, cols)
+
+
+def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes: bool = False,
+                max_hole_cells: int | None = None, metadata: dict | None = None) -> ElevationMap:
+    """Grid points onto ``grid``.
+
+    Parameters
+    ----------
+    x_m, y_m, z_m : array_like, shape (N,) (any shape, flattened)
+        World coordinates (m). Non-finite points are ignored.
+    grid : GeoGrid
+    reducer : {"mean", "min", "max"}
+        Per-cell combination of the points' ``z``.
+    fill_holes : bool
+        Fill enclosed UNKNOWN regions (see module docstring); default False.
+    max_hole_cells : int, optional
+        With ``fill_holes``, leave holes larger than this many cells UNKNOWN.
+    metadata : dict, optional
+        Stored on the map.
+
+    Returns
+    -------
+    ElevationMap
+        All UNKNOWN (no error) when no point falls on the grid.
+    """
+    if reducer not in REDUCERS:
+        raise InputError("reducer", f"must be one of {', '.join(REDUCERS)}, got {reducer!r}")
+    if max_hole_cells is not None and int(max_hole_cells) < 1:
+        raise InputError("max_hole_cells", f"must be >= 1 or None, got {max_hole_cells!r}")
+    x = np.asarray(x_m, dtype=np.float64).ravel()
+    y = np.asarray(y_m, dtype=np.float64).ravel()
+    z = np.asarray(z_m, dtype=np.float64).ravel()
+    if not (x.shape == y.shape == z.shape):
+        raise InputError("points", f"x, y, z sizes differ: {x.size}, {y.size}, {z.size}")
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & grid.contains(x, y)
+    r, c = grid.rc_of(x[ok], y[ok])
+    # a point exactly on the south or east outer edge belongs to the last row / column
+    r = np.clip(r, 0, grid.rows - 1)
+    c = np.clip(c, 0, grid.cols - 1)
+    flat = r * grid.cols + c
+    zs = z[ok]
+    n = grid.rows * grid.cols
+    count = np.bincount(flat, minlength=n)
+    if reducer == "mean":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            elev = np.bincount(flat, weights=zs, minlength=n) / count
+    else:
+        elev = np.full(n, np.inf if reducer == "min" else -np.inf)
+        (np.minimum if reducer == "min" else np.maximum).at(elev, flat, zs)
+    unknown = (count == 0).reshape(grid.shape)
+    elev = np.where(unknown.ravel(), 0.0, elev).reshape(grid.shape)
+    filled = np.zeros(grid.shape, bool)
+    if fill_holes and (~unknown).any():
+        elev, filled = _fill_holes(elev, unknown, max_hole_cells)
+        unknown = unknown & ~filled
+    return ElevationMap(elevation_m=elev.astype(np.float32), unknown=unknown, filled=filled,
+                        count=count.reshape(grid.shape).astype(np.int32), grid=grid,
+                        reducer=reducer, metadata=dict(metadata or {}))
+
+
+def _fill_holes(elev: np.ndarray, unknown: np.ndarray,
+                max_hole_cells: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Linear interpolation into enclosed UNKNOWN regions (nearest cell as fallback)."""
+    from scipy import ndimage
+    from scipy.interpolate import LinearNDInterpolator
+
+    known = ~unknown
+    holes = ndimage.binary_fill_holes(known) & unknown
+    if max_hole_cells is not None and holes.any():
+        lab, nlab = ndimage.label(holes)
+        sizes = np.bincount(lab.ravel(), minlength=nlab + 1)
+        holes = holes & (sizes[lab] <= int(max_hole_cells))
+    if not holes.any():
+        return elev, holes
+    ring = ndimage.binary_dilation(holes, iterations=2) & known
+    rr, cc = np.nonzero(ring)
+    hr, hc = np.nonzero(holes)
+    out = elev.copy()
+    vals = np.full(hr.size, np.nan)
+    if rr.size >= 3:
+        try:
+            interp = LinearNDInterpolator(np.column_stack([rr, cc]), elev[rr, cc])
+            vals = interp(np.column_stack([hr, hc]))
+        except Exception:  # degenerate (collinear) ring: Qhull refuses; use nearest below
+            vals = np.full(hr.size, np.nan)
+    miss = ~np.isfinite(vals)
+    if miss.any():
+        _, (ir, ic) = ndimage.distance_transform_edt(unknown, return_indices=True)
+        vals[miss] = elev[ir[hr[miss], hc[miss]], ic[hr[miss], hc[miss]]]
+    out[hr, hc] = vals
+    return out, holes
+
+
+def elevation_from_scan(scan, cell_size_m: float | None = None, grid: GeoGrid | None = None,
+                        reducer: str = "mean", fill_holes: bool = False,
+                        max_hole_cells: int | None = None) -> ElevationMap:
+    """Grid the valid points of a range scan (any object with ``valid_points()``).
+
+    Parameters
+    ----------
+    scan : renderers.scan.RangeScan
+    cell_size_m : float, optional
+        Cell size of a grid covering the points (:func:`grid_covering`); needed when
+        ``grid`` is not given.
+    grid : GeoGrid, optional
+        Grid to use instead.
+
+    Raises
+    ------
+    InputError
+        When neither ``grid`` nor ``cell_size_m`` is given, or when the scan has no valid
+        point and no ``grid`` was given (there is nothing to cover).
+    """
+    x, y, z = scan.valid_points()
+    if grid is None:
+        if cell_size_m is None:
+            raise InputError("cell_size_m", "give a cell size or a grid")
+        grid = grid_covering(x, y, cell_size_m)
+    meta = {"sensor": getattr(scan, "sensor", "unknown")}
+    pose = getattr(scan, "pose", None)
+    if pose is not None:
+        meta["pose"] = pose.to_dict()
+    return grid_points(x, y, z, grid, reducer=reducer, fill_holes=fill_holes,
+                       max_hole_cells=max_hole_cells, metadata=meta)
+
+
+# --- GeoTIFF ------------------------------------------------------------------------------
+def write_geotiff(path: str | os.PathLike, emap: ElevationMap, crs=None) -> Path:
+    """Write the elevation as a float32 GeoTIFF with UNKNOWN cells as nodata (NaN).
+
+    Through :func:`scenes.dem.save_geotiff` (atomic write; ``crs`` as there, None for a
+    local frame).
+    """
+    from scenes.dem import save_geotiff
+
+    return save_geotiff(path, emap.elevation_m, emap.grid, nodata_mask=emap.unknown, crs=crs)
+
+
+def read_geotiff(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, GeoGrid]:
+    """Read an elevation GeoTIFF: ``(elevation_m float32, unknown bool, grid)``."""
+    import rasterio
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(str(path), "file does not exist")
+    with rasterio.open(path) as src:
+        band = src.read(1, masked=True)
+        grid = GeoGrid.from_affine(src.transform, src.height, src.width)
+    unknown = np.ma.getmaskarray(band) | ~np.isfinite(band.filled(0))
+    elev = np.where(unknown, np.float32(0), band.filled(0)).astype(np.float32)
+    return elev, unknown, grid

@@ -1,0 +1,415 @@
+"""Beam casting on a :class:`~renderers.scene.TerrainScene`: the shared core of lidar and radar.
+
+An active sensor (METHOD.md section 3, the paper's lidar and radar of section II-B and
+Table II) is modelled as a set of **beams**, each a bundle of ``K`` **sub-rays** spread
+over the beam's angular footprint and weighted by its intensity (or antenna) profile.
+All ``B * K`` sub-rays are traced in one vectorised ``scene.ray_intersect`` call; the
+sub-ray directions are generated inside the same Dr.Jit kernel from the per-beam
+directions and the per-sub-ray offsets (nothing of size ``B * K`` is built in numpy),
+and each beam's return is reduced from its sub-rays with ``drjit.block_reduce``.
+
+Per sub-ray ``s`` of beam ``b`` (range ``t_s``, incidence angle ``i_s`` between the ray
+and the surface normal, albedo ``a_s`` at the hit, profile weight ``w_s`` with
+``sum_s w_s = 1``) the received power is the Lambertian range-equation term
+
+    P_s = w_s * a_s * cos(i_s) / t_s**2
+
+(paper-free modelling choice of this project). A sub-ray returns nothing when it misses,
+when ``t_s`` is outside the sensor's range window or when ``i_s`` exceeds the grazing
+incidence limit. The beam's range is then the first (nearest), last (farthest),
+strongest (largest ``P_s``) or power-weighted mean of its returning sub-rays, or - the
+radar's leading edge - the nearest sub-ray whose power is at least a threshold times
+the beam's peak sub-ray power.
+
+Directions follow :mod:`scenes.pose`: beam ``(row, col)`` of a pattern has tangent
+offsets ``(tan_right, tan_up)`` from the boresight; row 0 is the image top.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from renderers.backend import BackendError, current_variant, is_jit_variant, mitsuba
+from scenes.errors import InputError, require_range
+from scenes.pose import Attitude, Pose
+
+#: Beam reductions understood by :func:`cast_beams`.
+REDUCTIONS = ("first", "last", "strongest", "mean", "leading_edge")
+
+_GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+
+
+# --- patterns (numpy, small) -------------------------------------------------------------
+def flash_tangents(rows: int, cols: int, fov_x_deg: float,
+                   fov_y_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Beam centres of a flash array, equally spaced in angle across the field of view.
+
+    Parameters
+    ----------
+    rows, cols : int
+        Beams along image up/down and left/right, each >= 1.
+    fov_x_deg, fov_y_deg : float
+        Full field of view across the columns / rows, degrees, in (0, 180).
+
+    Returns
+    -------
+    tan_right, tan_up : ndarray, shape (rows, cols), float64
+        Tangent offsets from the boresight (see :meth:`scenes.pose.Pose.directions`);
+        row 0 is the top of the image (largest ``tan_up``).
+    """
+    ax = (np.arange(cols) + 0.5 - 0.5 * cols) * np.radians(fov_x_deg) / cols
+    ay = (0.5 * rows - (np.arange(rows) + 0.5)) * np.radians(fov_y_deg) / rows
+    tan_right, tan_up = np.meshgrid(np.tan(ax), np.tan(ay))
+    return tan_right, tan_up
+
+
+def sunflower_disc(k: int) -> np.ndarray:
+    """``k`` points on the unit disc, one per equal-area stratum (Vogel's sunflower spiral).
+
+    Deterministic: point ``i`` lies at radius ``sqrt((i + 0.5) / k)`` and polar angle
+    ``i`` times the golden angle, so every point stands for the same area (the same solid
+    angle of a narrow cone) and the pattern has no preferred direction. ``k == 1`` gives
+    the centre.
+
+    Returns
+    -------
+    ndarray, shape (k, 2), float64
+        ``(x, y)`` on the unit disc.
+    """
+    if k == 1:
+        return np.zeros((1, 2))  # a single ray is the beam axis
+    i = np.arange(k, dtype=np.float64)
+    r = np.sqrt((i + 0.5) / k)
+    phi = i * _GOLDEN_ANGLE
+    return np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1)
+
+
+def subray_pattern(k: int, half_angle_rad: float, profile) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-ray angular offsets inside a cone of half-angle ``half_angle_rad`` and their weights.
+
+    Parameters
+    ----------
+    k : int
+        Sub-rays per beam, >= 1.
+    half_angle_rad : float
+        Half-angle (rad) of the sampled cone, > 0.
+    profile : callable
+        ``profile(psi_rad) -> relative power`` as a function of the off-axis angle.
+
+    Returns
+    -------
+    offsets : ndarray, shape (k, 2), float64
+        ``tan(psi) * (cos phi, sin phi)``: tangent offsets in the beam's own
+        (right, up) basis (see :func:`beam_bases`).
+    weights : ndarray, shape (k,), float64
+        ``profile(psi)`` normalised to sum 1 (the strata have equal solid angle).
+    """
+    disc = sunflower_disc(k)
+    r = np.hypot(disc[:, 0], disc[:, 1])
+    psi = r * half_angle_rad
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(r > 0, np.tan(psi) / r, 0.0)
+    offsets = disc * scale[:, None]
+    w = np.asarray(profile(psi), dtype=np.float64)
+    return offsets, w / w.sum()
+
+
+def beam_bases(directions: np.ndarray, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors perpendicular to each beam, close to the sensor's right and up axes.
+
+    Parameters
+    ----------
+    directions : ndarray, shape (B, 3)
+        Unit beam directions (world).
+    pose : Pose
+
+    Returns
+    -------
+    u, v : ndarray, shape (B, 3), float64
+        ``u`` is the sensor's right axis made perpendicular to the beam, ``v = d x u``
+        (so ``(u, v, d)`` is right-handed and ``v`` is close to the sensor's up axis).
+    """
+    d = np.asarray(directions, dtype=np.float64)
+    u = pose.right[None, :] - np.sum(d * pose.right, axis=-1, keepdims=True) * d
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    v = np.cross(d, u)
+    return u, v
+
+
+def jittered_pose(pose: Pose, sigma_deg: float, rng: np.random.Generator) -> Pose:
+    """The pose with seeded Gaussian attitude noise (per frame) on roll, pitch and yaw.
+
+    ``sigma_deg == 0`` returns ``pose`` unchanged and draws nothing from ``rng``.
+    """
+    if sigma_deg == 0:
+        return pose
+    dr_, dp, dy = rng.normal(0.0, sigma_deg, 3)
+    a = pose.attitude
+    return Pose(pose.x_m, pose.y_m, pose.z_m,
+                Attitude(a.roll_deg + float(dr_), a.pitch_deg + float(dp), a.yaw_deg + float(dy)))
+
+
+# --- model checks ---------------------------------------------------------------------
+def check_beam_model(m) -> None:
+    """Checks shared by the lidar and radar models (raise InputError naming the field)."""
+    for name in ("rows", "cols"):
+        v = getattr(m, name)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= 4096:
+            raise InputError(name, f"number of beams must be an integer in [1, 4096], got {v!r}")
+    if isinstance(m.subrays, bool) or not isinstance(m.subrays, (int, np.integer)) \
+            or not 1 <= m.subrays <= 65536:
+        raise InputError("subrays", f"must be an integer in [1, 65536], got {m.subrays!r}")
+    for name in ("fov_x_deg", "fov_y_deg"):
+        if getattr(m, name) is not None:
+            require_range(name, getattr(m, name), 0.0, 170.0, low_inclusive=False)
+    for name, fov in zip(("fov_x_deg", "fov_y_deg"), m.field_of_view_deg, strict=True):
+        if not fov < 170.0:
+            raise InputError(name, f"the default field of view (beams x beam width) is "
+                                   f"{fov:g} deg; must be < 170: give the field of view")
+    require_range("noise_m", m.noise_m, 0.0, 1e4)
+    require_range("noise_range_frac", m.noise_range_frac, 0.0, 1.0)
+    require_range("range_resolution_m", m.range_resolution_m, 0.0, 1e4)
+    require_range("min_range_m", m.min_range_m, 0.0, 1e7)
+    require_range("max_range_m", m.max_range_m, m.min_range_m, 1e7, low_inclusive=False)
+    require_range("max_incidence_deg", m.max_incidence_deg, 0.0, 90.0, low_inclusive=False)
+    require_range("jitter_deg", m.jitter_deg, 0.0, 10.0)
+
+def check_seed(seed) -> int:
+    """``seed`` as an int, or InputError unless it is an integer >= 0."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError("seed", f"must be an integer >= 0, got {seed!r}")
+    return int(seed)
+
+def model_tangents(model, beam_tangents=None) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The beam grid of a sensor model, or a checked custom pattern that replaces it.
+
+    Parameters
+    ----------
+    model : LidarModel or RadarModel
+        Provides ``rows``, ``cols``, ``field_of_view_deg`` and ``to_dict()``.
+    beam_tangents : (tan_right, tan_up), optional
+        Two 2-D arrays of one shape: a scan pattern overriding the model's rows, cols
+        and field of view.
+
+    Returns
+    -------
+    tan_right, tan_up : ndarray (rows, cols), float64
+    settings : dict
+        ``model.to_dict()``, with ``pattern`` ("flash" or "custom") and, for a custom
+        pattern, its rows and cols and no field of view.
+    """
+    settings = model.to_dict()
+    if beam_tangents is None:
+        tr, tu = flash_tangents(model.rows, model.cols, *model.field_of_view_deg)
+        settings["pattern"] = "flash"
+        return tr, tu, settings
+    tr, tu = (np.asarray(a, dtype=np.float64) for a in beam_tangents)
+    if tr.ndim != 2 or tr.shape != tu.shape or tr.size == 0:
+        raise InputError("beam_tangents", "must be two non-empty 2-D arrays of one shape, got "
+                                          f"{tr.shape} and {tu.shape}")
+    if not (np.all(np.isfinite(tr)) and np.all(np.isfinite(tu))):
+        raise InputError("beam_tangents", "must be finite")
+    settings.update(pattern="custom", rows=tr.shape[0], cols=tr.shape[1], fov_x_deg=None,
+                    fov_y_deg=None)
+    return tr, tu, settings
+
+
+# --- casting (Dr.Jit) --------------------------------------------------------------------
+@dataclass(frozen=True)
+class BeamReturns:
+    """Per-beam result of :func:`cast_beams` (numpy, shape ``(B,)`` each).
+
+    Attributes
+    ----------
+    range_m : float64
+        Reduced range along the beam (m); ``inf`` where not ``returned``.
+    power : float64
+        Received power: the sum of ``P_s`` over returning sub-rays (m^-2, relative).
+    returned : bool
+        At least one sub-ray returned.
+    directions : float64, shape (B, 3)
+        The unit beam-centre directions as traced (float32 precision), world frame.
+    """
+
+    range_m: np.ndarray
+    power: np.ndarray
+    returned: np.ndarray
+    directions: np.ndarray
+
+
+def _require_jit() -> None:
+    mitsuba()
+    if not is_jit_variant():
+        raise BackendError(f"beam casting needs a vectorised Mitsuba variant (llvm_ad_rgb or "
+                           f"cuda_ad_rgb), not {current_variant()}; install libllvm19 or set "
+                           "DRJIT_LIBLLVM_PATH to a libLLVM >= 16")
+
+
+def _albedo_lookup(ts, p_scene):
+    """Albedo at scene-frame hit points: the surface's map (nearest cell) or its constant."""
+    mi = mitsuba()
+    import drjit as dr
+
+    surface = ts.surface
+    if surface.albedo_map is None:
+        return dr.opaque(mi.Float, float(surface.albedo))
+    g = ts.terrain.grid
+    amap = np.asarray(surface.albedo_map, dtype=np.float32)
+    # grid origin in the scene frame (float64 here, float32 in the kernel)
+    ox = g.origin_x_m - ts.frame.offset_x_m
+    oy = g.origin_y_m - ts.frame.offset_y_m
+    col = dr.clip(dr.floor((p_scene.x - ox) / g.cell_size_m), 0, g.cols - 1)
+    row = dr.clip(dr.floor((oy - p_scene.y) / g.cell_size_m), 0, g.rows - 1)
+    idx = mi.UInt32(row) * g.cols + mi.UInt32(col)
+    return dr.gather(mi.Float, mi.Float(amap.ravel()), idx)
+
+
+def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
+               offsets: np.ndarray, weights: np.ndarray, *, min_range_m: float,
+               max_range_m: float, max_incidence_deg: float, reduction: str,
+               threshold_rel: float = 0.1) -> BeamReturns:
+    """Trace every sub-ray of every beam in one batch and reduce each beam's return.
+
+    Parameters
+    ----------
+    ts : TerrainScene
+    pose : Pose
+        Sensor pose (world frame).
+    tan_right, tan_up : ndarray, any shape with B elements
+        Beam centres as tangent offsets from the boresight (:meth:`Pose.directions`).
+    offsets : ndarray, shape (K, 2)
+        Sub-ray tangent offsets in each beam's basis (:func:`subray_pattern`,
+        :func:`beam_bases`).
+    weights : ndarray, shape (K,)
+        Sub-ray profile weights, summing to 1.
+    min_range_m, max_range_m : float
+        Range window (m): sub-rays hitting outside it do not return.
+    max_incidence_deg : float
+        Grazing limit (deg): sub-rays hitting at a larger incidence angle do not return.
+    reduction : str
+        One of :data:`REDUCTIONS`.
+    threshold_rel : float
+        For ``"leading_edge"``: the fraction of the beam's peak sub-ray power a sub-ray
+        needs to count.
+
+    Returns
+    -------
+    BeamReturns
+    """
+    if reduction not in REDUCTIONS:
+        raise InputError("reduction", f"must be one of {', '.join(REDUCTIONS)}, got {reduction!r}")
+    _require_jit()
+    mi = mitsuba()
+    import drjit as dr
+
+    tr = mi.Float(np.asarray(tan_right, dtype=np.float32).ravel())
+    tu = mi.Float(np.asarray(tan_up, dtype=np.float32).ravel())
+    n_beams = dr.width(tr)
+    k = int(np.shape(weights)[0])
+    off = np.asarray(offsets, dtype=np.float32)
+    off_x, off_y = mi.Float(off[:, 0]), mi.Float(off[:, 1])
+    w_s = mi.Float(np.asarray(weights, dtype=np.float32))
+    # per-frame values enter the kernel as opaque parameters, not literals: a new pose or
+    # model must not trigger a recompilation of the kernel
+    rot = pose.rotation()
+
+    def opaque3(cls, v):
+        return cls(*(dr.opaque(mi.Float, float(c)) for c in v))
+
+    right, up, bore = (opaque3(mi.Vector3f, rot[:, i]) for i in range(3))
+    t_min = dr.opaque(mi.Float, float(min_range_m))
+    t_max = dr.opaque(mi.Float, float(max_range_m))
+    cos_lim = dr.opaque(mi.Float, float(np.cos(np.radians(max_incidence_deg))))
+
+    def beam_frame(tan_r, tan_u):
+        # the same construction as Pose.directions and beam_bases, in float32
+        d = dr.normalize(tan_r * right + tan_u * up + bore)
+        u = dr.normalize(right - dr.dot(right, d) * d)
+        return d, u, dr.cross(d, u)
+
+    # sub-ray index -> (beam, sub-ray); all directions are built inside the ray kernel
+    idx = dr.arange(mi.UInt32, n_beams * k)
+    beam = idx // k
+    sub = idx - beam * k
+    db, ub, vb = beam_frame(dr.gather(mi.Float, tr, beam), dr.gather(mi.Float, tu, beam))
+    d = dr.normalize(db + dr.gather(mi.Float, off_x, sub) * ub
+                     + dr.gather(mi.Float, off_y, sub) * vb)
+    o = ts.frame.to_scene(pose.position)
+    ray = mi.Ray3f(opaque3(mi.Point3f, o), d)
+    ray.maxt = t_max * (1.0 + 1e-6)
+    si = ts.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+
+    cos_inc = -dr.dot(d, si.n)
+    t = si.t
+    valid = (si.is_valid() & (t >= t_min) & (t <= t_max) & (cos_inc >= cos_lim)
+             & (cos_inc > 0))
+    albedo = _albedo_lookup(ts, si.p)
+    power = dr.select(valid, dr.gather(mi.Float, w_s, sub) * albedo * cos_inc / (t * t), 0.0)
+    t_near = dr.select(valid, t, dr.inf)
+    dr.eval(t_near, power)  # the one ray-tracing kernel
+    # everything below reads only these two evaluated arrays (using `valid` or `t` would
+    # re-trace the rays): a sub-ray returns <=> t_near is finite; power is 0 elsewhere
+    returning = dr.isfinite(t_near)
+    red = dr.ReduceOp
+    p_sum = dr.block_reduce(red.Add, power, k)
+    if reduction == "first":
+        r = dr.block_reduce(red.Min, t_near, k)
+    elif reduction == "last":
+        r = dr.block_reduce(red.Max, dr.select(returning, t_near, -dr.inf), k)
+    elif reduction == "mean":
+        r = dr.block_reduce(red.Add, power * dr.select(returning, t_near, 0.0), k) / p_sum
+    else:
+        p_max = dr.block_reduce(red.Max, power, k)
+        dr.eval(p_max)
+        level = dr.gather(mi.Float, p_max, beam)
+        if reduction == "leading_edge":
+            level = level * dr.opaque(mi.Float, float(threshold_rel))
+        r = dr.block_reduce(red.Min, dr.select(power >= level, t_near, dr.inf), k)
+    d_beam = beam_frame(tr, tu)[0]
+    dr.eval(r, p_sum, d_beam)
+    r_np = np.asarray(r).astype(np.float64)
+    # no returning sub-ray: inf (min of infs) or nan (mean: 0 / 0)
+    returned = np.isfinite(r_np)
+    r_np = np.where(returned, r_np, np.inf)
+    dirs = np.stack([np.asarray(d_beam[i], dtype=np.float64) for i in range(3)], axis=-1)
+    return BeamReturns(range_m=r_np, power=np.asarray(p_sum).astype(np.float64),
+                       returned=returned, directions=dirs)
+
+
+def measure_ranges(true_range_m: np.ndarray, returned: np.ndarray, *, noise_m: float,
+                   noise_range_frac: float, resolution_m: float, min_range_m: float,
+                   max_range_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Range measurement: Gaussian noise, quantisation, range gate.
+
+    Parameters
+    ----------
+    true_range_m : ndarray, shape (B,)
+        Noise-free beam ranges (m); values where ``returned`` is False are ignored.
+    returned : ndarray of bool, shape (B,)
+        Beams that received a return.
+    noise_m, noise_range_frac : float
+        Noise standard deviation ``noise_m + noise_range_frac * range`` (m).
+    resolution_m : float
+        Quantisation step (m); 0 turns it off.
+    min_range_m, max_range_m : float
+        Measured ranges outside the window are rejected (the receiver's gate).
+    rng : numpy Generator
+        Draws exactly ``B`` normals (also for beams without return), so the noise of a
+        beam does not depend on which other beams returned.
+
+    Returns
+    -------
+    range_m : ndarray, float64, shape (B,)
+        Measured range, 0 where not valid.
+    valid : ndarray of bool, shape (B,)
+    """
+    r0 = np.where(returned, np.asarray(true_range_m, dtype=np.float64), 0.0)
+    noise = rng.standard_normal(r0.shape)
+    sigma = noise_m + noise_range_frac * r0
+    r = r0 + sigma * noise
+    if resolution_m > 0:
+        r = np.round(r / resolution_m) * resolution_m
+    valid = returned & (r >= min_range_m) & (r <= max_range_m)
+    return np.where(valid, r, 0.0), valid

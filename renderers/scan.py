@@ -1,0 +1,268 @@
+"""The range-scan product of an active sensor (lidar, radar) and its EXR file.
+
+A :class:`RangeScan` is the beam grid of one frame: per-beam range, valid mask, world
+points, return intensity, the beam layout and the pose it was taken from (METHOD.md
+section 3: range data that become elevation maps). It holds no Mitsuba object.
+
+EXR layout (:func:`write_scan` / :func:`read_scan`), one pixel per beam, rows x cols:
+
+========== ======================================================================
+channel    content
+========== ======================================================================
+range      measured range along the beam centre (m); 0 where not valid
+valid      1.0 where the beam returned, else 0.0
+P.X P.Y    world point ``origin + range * direction`` minus ``points_offset_m``
+P.Z        (m); 0 where not valid
+intensity  received power (relative, m^-2); 0 where not valid
+========== ======================================================================
+
+The header document (attribute ``landsight``) holds ``product: "range_scan"``, the
+sensor name, the pose, the beam pattern (a flash array by its parameters, any other
+layout by its tangents), the model settings, seed,
+``points_offset_m``, and free-form metadata (nominal pose, variant, versions, ...).
+World points are stored as float32 offsets from ``points_offset_m`` (zero for local
+terrains, the scene-frame offset for georeferenced ones) so that a metre is never lost
+at planetary coordinates; :class:`RangeScan` snaps its points to that representation,
+so the file round trip is bit-exact.
+
+:func:`scan_frame` is the shared frame driver of the lidar and radar models (pose with
+mount and jitter, :func:`renderers.rays.cast_beams`, range measurement, product).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from renderers.rays import flash_tangents
+from scenes.errors import InputError
+from scenes.exr import read_exr, write_exr
+from scenes.pose import Pose
+
+CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
+
+
+def _snap(values: np.ndarray, offset: float) -> np.ndarray:
+    """float64 values exactly representable as ``offset + float32``."""
+    rel = (np.asarray(values, dtype=np.float64) - offset).astype(np.float32)
+    return offset + rel.astype(np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class RangeScan:
+    """One frame of an active sensor, on its beam grid.
+
+    Parameters
+    ----------
+    range_m : ndarray, shape (rows, cols), float32
+        Measured range along each beam centre (m); 0 where not valid.
+    valid : ndarray of bool, shape (rows, cols)
+        True where the beam returned (inside the range window, above the grazing limit,
+        on terrain).
+    x_m, y_m, z_m : ndarray, shape (rows, cols), float64
+        World points ``position + range * direction`` (m); equal to ``points_offset_m``
+        where not valid.
+    intensity : ndarray, shape (rows, cols), float32
+        Received power, ``sum_s w_s albedo cos(incidence) / range^2`` (relative units).
+    tan_right, tan_up : ndarray, shape (rows, cols), float64
+        Beam centres as tangent offsets from the boresight (see :mod:`scenes.pose`).
+    pose : Pose
+        The sensor pose the frame was taken from (after mounting and attitude jitter).
+    sensor : str
+        ``"lidar"`` or ``"radar"``.
+    model : dict
+        The sensor model's settings (``dataclasses.asdict`` of the model).
+    seed : int
+        Seed of the frame's random draws (noise, jitter).
+    points_offset_m : tuple of 3 float
+        Offset of the stored float32 points (see module docstring).
+    metadata : dict
+        Provenance, JSON-serialisable.
+    """
+
+    range_m: np.ndarray
+    valid: np.ndarray
+    x_m: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    intensity: np.ndarray
+    tan_right: np.ndarray
+    tan_up: np.ndarray
+    pose: Pose
+    sensor: str = "lidar"
+    model: dict = field(default_factory=dict)
+    seed: int = 0
+    points_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        valid = np.asarray(self.valid, dtype=bool)
+        if valid.ndim != 2:
+            raise InputError("valid", f"must be 2-D (rows, cols), got shape {valid.shape}")
+        shape = valid.shape
+        off = tuple(float(v) for v in self.points_offset_m)
+        arrays = {"range_m": np.float32, "intensity": np.float32, "x_m": np.float64,
+                  "y_m": np.float64, "z_m": np.float64, "tan_right": np.float64,
+                  "tan_up": np.float64}
+        for name, dtype in arrays.items():
+            a = np.asarray(getattr(self, name), dtype=dtype)
+            if a.shape != shape:
+                raise InputError(name, f"shape {a.shape} differs from valid {shape}")
+            object.__setattr__(self, name, a)
+        for name, o in zip(("x_m", "y_m", "z_m"), off, strict=True):
+            a = np.where(valid, getattr(self, name), o)
+            object.__setattr__(self, name, _snap(a, o))
+        object.__setattr__(self, "range_m", np.where(valid, self.range_m, np.float32(0)))
+        object.__setattr__(self, "intensity", np.where(valid, self.intensity, np.float32(0)))
+        object.__setattr__(self, "valid", valid)
+        object.__setattr__(self, "points_offset_m", off)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Beam grid ``(rows, cols)``."""
+        return self.valid.shape
+
+    @property
+    def directions(self) -> np.ndarray:
+        """Unit beam-centre directions, world frame, shape ``(rows, cols, 3)``."""
+        return self.pose.directions(self.tan_right, self.tan_up)
+
+    @property
+    def points(self) -> np.ndarray:
+        """World points, shape ``(rows, cols, 3)``, float64."""
+        return np.stack([self.x_m, self.y_m, self.z_m], axis=-1)
+
+    def valid_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, y, z)`` of the valid beams only, each shape ``(n_valid,)``."""
+        v = self.valid
+        return self.x_m[v], self.y_m[v], self.z_m[v]
+
+    @property
+    def coverage(self) -> float:
+        """Share of beams that returned."""
+        return float(self.valid.mean())
+
+
+def write_scan(path: str | os.PathLike, scan: RangeScan) -> Path:
+    """Write ``scan`` to an EXR file (channels :data:`CHANNELS`, metadata in the header)."""
+    off = scan.points_offset_m
+    ch = {"range": scan.range_m, "valid": scan.valid.astype(np.float32)}
+    for name, a, o in zip(("P.X", "P.Y", "P.Z"), (scan.x_m, scan.y_m, scan.z_m), off,
+                          strict=True):
+        ch[name] = (a - o).astype(np.float32)
+    ch["intensity"] = scan.intensity
+    meta = {"product": "range_scan", "sensor": scan.sensor, "pose": scan.pose.to_dict(),
+            "model": scan.model, "seed": int(scan.seed), "points_offset_m": list(off),
+            "beam_pattern": _pattern_record(scan), "metadata": scan.metadata}
+    return write_exr(path, ch, meta)
+
+
+def read_scan(path: str | os.PathLike) -> RangeScan:
+    """Read a scan written by :func:`write_scan`."""
+    ch, meta = read_exr(path)
+    if meta.get("product") != "range_scan":
+        raise InputError(str(path), "EXR header is not a landsight range scan")
+    missing = [c for c in CHANNELS if c not in ch]
+    if missing:
+        raise InputError(str(path), f"missing channels {missing}")
+    off = tuple(float(v) for v in meta["points_offset_m"])
+    pts = [o + ch[c].astype(np.float64) for c, o in zip(("P.X", "P.Y", "P.Z"), off, strict=True)]
+    tan_right, tan_up = _pattern_tangents(meta["beam_pattern"])
+    return RangeScan(range_m=ch["range"], valid=ch["valid"] > 0.5, x_m=pts[0], y_m=pts[1],
+                     z_m=pts[2], intensity=ch["intensity"], tan_right=tan_right, tan_up=tan_up,
+                     pose=Pose.from_dict(meta["pose"]), sensor=meta.get("sensor", "unknown"),
+                     model=meta.get("model", {}), seed=int(meta.get("seed", 0)),
+                     points_offset_m=off, metadata=meta.get("metadata", {}))
+
+
+def _pattern_record(scan: RangeScan) -> dict:
+    """The beam layout for the header: a flash array by its parameters (recomputed
+    bit-identically on read), any other pattern by its tangents."""
+    rows, cols = scan.shape
+    fov = scan.model.get("fov_x_deg"), scan.model.get("fov_y_deg")
+    if scan.model.get("pattern") == "flash" and None not in fov:
+        tr, tu = flash_tangents(rows, cols, float(fov[0]), float(fov[1]))
+        if np.array_equal(tr, scan.tan_right) and np.array_equal(tu, scan.tan_up):
+            return {"kind": "flash", "rows": rows, "cols": cols, "fov_x_deg": float(fov[0]),
+                    "fov_y_deg": float(fov[1])}
+    return {"kind": "custom", "tan_right": scan.tan_right.tolist(),
+            "tan_up": scan.tan_up.tolist()}
+
+
+def _pattern_tangents(record: dict) -> tuple[np.ndarray, np.ndarray]:
+    if record.get("kind") == "flash":
+        return flash_tangents(int(record["rows"]), int(record["cols"]),
+                              float(record["fov_x_deg"]), float(record["fov_y_deg"]))
+    return (np.asarray(record["tan_right"], dtype=np.float64),
+            np.asarray(record["tan_up"], dtype=np.float64))
+
+
+def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarray,
+               tan_up: np.ndarray, offsets: np.ndarray, weights: np.ndarray, reduction: str,
+               threshold_rel: float, noise_m: float, noise_range_frac: float,
+               resolution_m: float, min_range_m: float, max_range_m: float,
+               max_incidence_deg: float, jitter_deg: float, seed: int,
+               mount=None, metadata: dict | None = None) -> RangeScan:
+    """Take one frame: pose (mount, jitter), beam casting, range measurement, product.
+
+    The shared driver of :func:`renderers.lidar.scan_lidar` and
+    :func:`renderers.radar.scan_radar`; its parameters are theirs, already checked.
+    ``pose`` is the spacecraft pose when ``mount`` is given, else the sensor pose.
+    Random draws, in this order from ``numpy.random.default_rng(seed)``: three attitude
+    jitter normals (only when ``jitter_deg > 0``), then one range-noise normal per beam.
+    When no beam returns, a :class:`RuntimeWarning` says so and the scan is all invalid.
+    """
+    import warnings
+
+    from renderers.backend import current_variant
+    from renderers.rays import cast_beams, jittered_pose, measure_ranges
+
+    rng = np.random.default_rng(seed)
+    sensor_pose = mount.sensor_pose(pose) if mount is not None else pose
+    actual = jittered_pose(sensor_pose, jitter_deg, rng)
+    shape = np.shape(tan_right)
+    ret = cast_beams(ts, actual, tan_right, tan_up, offsets, weights,
+                     min_range_m=min_range_m, max_range_m=max_range_m,
+                     max_incidence_deg=max_incidence_deg, reduction=reduction,
+                     threshold_rel=threshold_rel)
+    rng_m, valid = measure_ranges(ret.range_m, ret.returned, noise_m=noise_m,
+                                  noise_range_frac=noise_range_frac, resolution_m=resolution_m,
+                                  min_range_m=min_range_m, max_range_m=max_range_m, rng=rng)
+    pts = actual.position[None, :] + rng_m[:, None] * ret.directions
+    if not valid.any():
+        warnings.warn(f"landsight {sensor}: no beam returned (altitude outside the "
+                      f"{min_range_m:g}-{max_range_m:g} m range window, or the attitude sees "
+                      "no ground); the scan and its elevation map are all UNKNOWN",
+                      RuntimeWarning, stacklevel=3)
+    meta = {"nominal_pose": sensor_pose.to_dict(), "variant": current_variant(),
+            "versions": dict(_versions()), "reduction": reduction}
+    if mount is not None:
+        from dataclasses import asdict
+
+        meta["spacecraft_pose"] = pose.to_dict()
+        meta["mount"] = asdict(mount)
+    meta.update(metadata or {})
+    return RangeScan(range_m=rng_m.reshape(shape), valid=valid.reshape(shape),
+                     x_m=pts[:, 0].reshape(shape), y_m=pts[:, 1].reshape(shape),
+                     z_m=pts[:, 2].reshape(shape),
+                     intensity=np.where(valid, ret.power, 0.0).reshape(shape),
+                     tan_right=tan_right, tan_up=tan_up, pose=actual, sensor=sensor,
+                     model=model, seed=int(seed), points_offset_m=tuple(ts.frame.offset),
+                     metadata=meta)
+
+
+@lru_cache(maxsize=1)
+def _versions() -> dict:
+    from importlib import metadata as im
+
+    out = {}
+    for pkg in ("landsight", "mitsuba", "drjit", "numpy"):
+        try:
+            out[pkg] = im.version(pkg)
+        except im.PackageNotFoundError:
+            out[pkg] = None
+    return out

@@ -1,0 +1,292 @@
+"""``landsight scan lidar|radar``: one range scan of a terrain and its elevation map.
+
+Writes ``DIR/lidar.exr`` or ``DIR/radar.exr`` (the :mod:`renderers.scan` product) and
+``DIR/elevation.tif`` (the scan's points gridded by :mod:`hazard.elevation_map`; a
+float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed.
+
+The terrain is procedural (``--terrain``, :func:`scenes.procedural.generate`) or a real
+DEM (``--dem``, :func:`scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
+above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre).
+Defaults are METHOD.md Table II where it has a value, else this project's choices (see
+:mod:`renderers.lidar`, :mod:`renderers.radar`).
+
+Every option is checked before anything is written: bad input is one line on stderr
+naming the option and its allowed range, exit code 2, and ``--out`` is not created. An
+altitude outside the sensor's range window or an attitude that sees no ground is not an
+error: the scan is all invalid, the map all UNKNOWN, and a warning says why.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError, require_range
+
+TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
+SENSORS = ("lidar", "radar")
+#: Project defaults per sensor: altitude above the median terrain (m), map cell (m).
+DEFAULT_ALTITUDE_M = {"lidar": 100.0, "radar": 250.0}
+DEFAULT_MAP_CELL_M = {"lidar": 0.5, "radar": 20.0}
+RETURN_MODES = {"lidar": ("first", "last", "strongest", "mean"),
+                "radar": ("leading_edge", "centroid")}
+#: Model field -> CLI option, for error messages.
+_OPTION_OF = {"rows": "--beams", "cols": "--beams", "fov_x_deg": "--fov-deg",
+              "fov_y_deg": "--fov-deg", "divergence_mrad": "--divergence-mrad",
+              "beamwidth_deg": "--beamwidth-deg", "subrays": "--subrays",
+              "noise_m": "--noise-m", "noise_range_frac": "--noise-range-frac",
+              "range_resolution_m": "--range-resolution-m", "return_mode": "--return-mode",
+              "range_mode": "--return-mode", "jitter_deg": "--jitter-deg",
+              "max_incidence_deg": "--max-incidence-deg", "seed": "--seed"}
+
+
+def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
+    t = p.add_argument_group("terrain")
+    t.add_argument("--terrain", default=None, metavar="KIND",
+                   help=f"procedural terrain: {', '.join(TERRAIN_KINDS)} (default: default)")
+    t.add_argument("--dem", default=None, metavar="PATH",
+                   help="real DEM file (GeoTIFF, PDS3 IMG, ISIS3 cube) instead of --terrain")
+    t.add_argument("--terrain-size", default="512", metavar="CELLS",
+                   help="procedural terrain cells per side, [2, 16384] (default 512)")
+    t.add_argument("--terrain-cell-size", default="0.5", metavar="M",
+                   help="procedural terrain cell size, metres, > 0 (default 0.5)")
+    t.add_argument("--terrain-seed", default=None, metavar="N",
+                   help="seed of the procedural terrain, >= 0 (default: --seed)")
+    s = p.add_argument_group("pose")
+    s.add_argument("--altitude", default=str(DEFAULT_ALTITUDE_M[sensor]), metavar="M",
+                   help="sensor height above the terrain's median elevation, metres, > 0 "
+                        f"(default {DEFAULT_ALTITUDE_M[sensor]:g})")
+    s.add_argument("--x", default=None, metavar="M",
+                   help="sensor world x (east), metres (default: terrain grid centre)")
+    s.add_argument("--y", default=None, metavar="M",
+                   help="sensor world y (north), metres (default: terrain grid centre)")
+    for name in ("roll", "pitch", "yaw"):
+        s.add_argument(f"--{name}", default="0", metavar="DEG",
+                       help=f"sensor {name}, degrees (default 0: nadir, north up)")
+    s.add_argument("--jitter-deg", default="0", metavar="DEG",
+                   help="per-frame attitude noise sigma on roll, pitch, yaw, degrees, "
+                        "[0, 10] (default 0)")
+    m = p.add_argument_group("sensor")
+    lidar = sensor == "lidar"
+    m.add_argument("--beams", default=None, metavar="N|RxC",
+                   help=f"beams per side or rows x cols (default {128 if lidar else 8})")
+    m.add_argument("--fov-deg", default=None, metavar="DEG",
+                   help="full field of view, degrees in (0, 170) (default: beams x beam width)")
+    if lidar:
+        m.add_argument("--divergence-mrad", default="1.0", metavar="MRAD",
+                       help="full 1/e^2 beam divergence, mrad, > 0 (default 1)")
+    else:
+        m.add_argument("--beamwidth-deg", default="4.4", metavar="DEG",
+                       help="full half-power beamwidth, degrees, (0, 60] (default 4.4)")
+    m.add_argument("--subrays", default=None, metavar="K",
+                   help=f"sub-rays per beam, [1, 65536] (default {16 if lidar else 1024})")
+    m.add_argument("--noise-m", default=None, metavar="M",
+                   help=f"range noise sigma, metres, >= 0 (default {0.05 if lidar else 0.5:g})")
+    m.add_argument("--return-mode", default=RETURN_MODES[sensor][0],
+                   choices=RETURN_MODES[sensor],
+                   help=f"beam range estimator (default {RETURN_MODES[sensor][0]})")
+    m.add_argument("--seed", default="0", metavar="N",
+                   help="seed of the sensor noise and jitter (and of the terrain unless "
+                        "--terrain-seed), >= 0 (default 0)")
+    e = p.add_argument_group("elevation map")
+    e.add_argument("--cell-size", default=str(DEFAULT_MAP_CELL_M[sensor]), metavar="M",
+                   help="elevation map cell size, metres, > 0 "
+                        f"(default {DEFAULT_MAP_CELL_M[sensor]:g})")
+    e.add_argument("--reducer", default="mean", choices=("mean", "min", "max"),
+                   help="per-cell combination of points (default mean)")
+    e.add_argument("--fill-holes", action="store_true",
+                   help="fill enclosed UNKNOWN holes (marked as filled; default off)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--variant", default=argparse.SUPPRESS,
+                   help="Mitsuba variant (cuda_ad_rgb, llvm_ad_rgb)")
+    p.add_argument("--threads", default=argparse.SUPPRESS, metavar="N",
+                   help="ray-casting worker threads, >= 1")
+    p.set_defaults(func=_run, sensor=sensor)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("scan", help="one lidar or radar range scan (EXR) and elevation map "
+                                    "(GeoTIFF)",
+                       description="Ray-cast one lidar or radar frame of a terrain into "
+                                   "DIR/<sensor>.exr and grid its points into "
+                                   "DIR/elevation.tif.")
+    sensors = p.add_subparsers(dest="sensor_command", metavar="SENSOR", required=True)
+    _common_options(sensors.add_parser("lidar", help="flash lidar (128 x 128 beams)"), "lidar")
+    _common_options(sensors.add_parser("radar", help="radar (8 x 8 wide beams)"), "radar")
+
+
+# --- option checks ------------------------------------------------------------------------
+def _number(value, option: str, low=None, high=None, low_inclusive=True) -> float:
+    v = require_range(option, value, low, high, low_inclusive=low_inclusive)
+    if not np.isfinite(v):
+        raise InputError(option, f"must be a finite number, got {value!r}")
+    return v
+
+
+def _integer(value, option: str, low: int, high: int) -> int:
+    try:
+        v = int(str(value), 10)
+    except ValueError:
+        raise InputError(option, f"must be an integer in [{low}, {high}], got {value!r}") from None
+    if not low <= v <= high:
+        raise InputError(option, f"must be an integer in [{low}, {high}], got {value!r}")
+    return v
+
+
+def _beams(value: str) -> tuple[int, int]:
+    parts = str(value).lower().split("x")
+    if len(parts) not in (1, 2):
+        raise InputError("--beams", f"must be N or ROWSxCOLS, got {value!r}")
+    n = [_integer(p, "--beams", 1, 4096) for p in parts]
+    return (n[0], n[0]) if len(n) == 1 else (n[0], n[1])
+
+
+@dataclass(frozen=True)
+class ScanRequest:
+    """Everything a scan needs, checked (built by :func:`parse_request`)."""
+
+    sensor: str
+    model: object
+    terrain_kind: str | None
+    dem: Path | None
+    terrain_size: int
+    terrain_cell_m: float
+    terrain_seed: int
+    altitude_m: float
+    x_m: float | None
+    y_m: float | None
+    attitude: object
+    seed: int
+    map_cell_m: float
+    reducer: str
+    fill_holes: bool
+    out: Path
+    variant: str | None
+    threads: int | None
+
+
+def parse_request(args: argparse.Namespace) -> ScanRequest:
+    """Check every option; touches neither the disk nor Mitsuba."""
+    from renderers.lidar import LidarModel
+    from renderers.radar import RadarModel
+    from scenes.pose import Attitude
+
+    sensor = args.sensor
+    if args.terrain is not None and args.dem is not None:
+        raise InputError("--terrain", "give either --terrain or --dem, not both")
+    kind = None
+    if args.dem is None:
+        kind = args.terrain or "default"
+        if kind not in TERRAIN_KINDS:
+            raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, "
+                                          f"got {kind!r}")
+    size = _integer(args.terrain_size, "--terrain-size", 2, 16384)
+    tcell = _number(args.terrain_cell_size, "--terrain-cell-size", 0.0, None, False)
+    seed = _integer(args.seed, "--seed", 0, 2**32 - 1)
+    tseed = seed if args.terrain_seed is None else _integer(args.terrain_seed, "--terrain-seed",
+                                                            0, 2**32 - 1)
+    altitude = _number(args.altitude, "--altitude", 0.0, None, False)
+    x = None if args.x is None else _number(args.x, "--x")
+    y = None if args.y is None else _number(args.y, "--y")
+    attitude = Attitude(_number(args.roll, "--roll"), _number(args.pitch, "--pitch"),
+                        _number(args.yaw, "--yaw"))
+    kw = {"jitter_deg": _number(args.jitter_deg, "--jitter-deg", 0.0, 10.0)}
+    if args.beams is not None:
+        kw["rows"], kw["cols"] = _beams(args.beams)
+    if args.fov_deg is not None:
+        kw["fov_x_deg"] = kw["fov_y_deg"] = _number(args.fov_deg, "--fov-deg", 0.0, 170.0,
+                                                    False)
+    if args.subrays is not None:
+        kw["subrays"] = _integer(args.subrays, "--subrays", 1, 65536)
+    if args.noise_m is not None:
+        kw["noise_m"] = _number(args.noise_m, "--noise-m", 0.0)
+    try:
+        if sensor == "lidar":
+            kw["divergence_mrad"] = _number(args.divergence_mrad, "--divergence-mrad", 0.0,
+                                            None, False)
+            model = LidarModel(return_mode=args.return_mode, **kw)
+        else:
+            kw["beamwidth_deg"] = _number(args.beamwidth_deg, "--beamwidth-deg", 0.0, 60.0,
+                                          False)
+            model = RadarModel(range_mode=args.return_mode, **kw)
+    except InputError as exc:
+        raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
+    cell = _number(args.cell_size, "--cell-size", 0.0, None, False)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", f"'{out}' exists and is not a folder")
+    threads = getattr(args, "threads", None)
+    threads = None if threads is None else _integer(threads, "--threads", 1, 4096)
+    return ScanRequest(sensor=sensor, model=model, terrain_kind=kind,
+                       dem=None if args.dem is None else Path(args.dem), terrain_size=size,
+                       terrain_cell_m=tcell, terrain_seed=tseed, altitude_m=altitude, x_m=x,
+                       y_m=y, attitude=attitude, seed=seed, map_cell_m=cell,
+                       reducer=args.reducer, fill_holes=bool(args.fill_holes), out=out,
+                       variant=getattr(args, "variant", None), threads=threads)
+
+
+def _terrain(req: ScanRequest):
+    if req.dem is not None:
+        from scenes.dem import load_dem
+
+        return load_dem(req.dem)
+    from scenes.procedural import generate
+
+    return generate(req.terrain_kind, seed=req.terrain_seed, size_cells=req.terrain_size,
+                    cell_size_m=req.terrain_cell_m)
+
+
+def _backend(req: ScanRequest) -> str:
+    from renderers.backend import BackendError, is_jit_variant, set_variant
+
+    try:
+        variant = set_variant(req.variant, threads=req.threads)
+    except BackendError as exc:
+        raise InputError("--variant", str(exc)) from None
+    if not is_jit_variant(variant):
+        raise InputError("--variant", f"range scans need llvm_ad_rgb or cuda_ad_rgb, not "
+                                      f"{variant} (install libllvm19 for llvm_ad_rgb)")
+    return variant
+
+
+def _run(args: argparse.Namespace) -> int:
+    from hazard.elevation_map import grid_covering, grid_points, write_geotiff
+    from renderers.lidar import scan_lidar
+    from renderers.radar import scan_radar
+    from renderers.scan import write_scan
+    from renderers.scene import build_scene
+    from scenes.pose import Pose
+
+    req = parse_request(args)
+    terrain = _terrain(req)
+    _backend(req)
+    cx, cy = terrain.grid.center_m
+    z_ref = float(np.median(terrain.elevation_m[terrain.valid_mask]))
+    pose = Pose(cx if req.x_m is None else req.x_m, cy if req.y_m is None else req.y_m,
+                z_ref + req.altitude_m, req.attitude)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        ts = build_scene(terrain)
+        scan_fn = scan_lidar if req.sensor == "lidar" else scan_radar
+        scan = scan_fn(ts, pose, req.model, seed=req.seed)
+    x, y, z = scan.valid_points()
+    # the map covers the points; with none it covers the terrain, all UNKNOWN
+    grid = (grid_covering(x, y, req.map_cell_m) if x.size else
+            terrain.grid.with_cell_size(req.map_cell_m))
+    emap = grid_points(x, y, z, grid, reducer=req.reducer, fill_holes=req.fill_holes,
+                       metadata={"sensor": req.sensor, "pose": scan.pose.to_dict()})
+    req.out.mkdir(parents=True, exist_ok=True)
+    exr = write_scan(req.out / f"{req.sensor}.exr", scan)
+    crs = terrain.metadata.get("crs_wkt") or None
+    tif = write_geotiff(req.out / "elevation.tif", emap, crs=crs)
+    for w in caught:
+        print(f"landsight scan {req.sensor}: warning: {w.message}", file=sys.stderr)
+    print(f"wrote {exr} ({scan.coverage:.0%} of {scan.shape[0]}x{scan.shape[1]} beams "
+          f"returned) and {tif} ({emap.coverage:.0%} of {grid.rows}x{grid.cols} cells known, "
+          f"{req.map_cell_m:g} m)")
+    return 0

@@ -1,0 +1,109 @@
+"""``landsight scan lidar|radar``: outputs, validation before writing, exit codes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from studies.cli import main
+
+SMALL = ["--terrain-size", "64", "--terrain-cell-size", "0.5"]
+
+
+def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
+    from hazard.elevation_map import read_geotiff
+    from renderers.scan import CHANNELS, read_scan
+    from scenes.exr import read_exr
+    from scenes.procedural import generate
+
+    out = tmp_path / "run"
+    rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "30", "--beams",
+               "24x32", "--subrays", "4", "--noise-m", "0", "--cell-size", "0.25",
+               "--seed", "3", "--out", str(out)])
+    assert rc == 0
+    assert sorted(p.name for p in out.iterdir()) == ["elevation.tif", "lidar.exr"]
+    channels, meta = read_exr(out / "lidar.exr")
+    assert set(channels) == set(CHANNELS) and channels["range"].shape == (24, 32)
+    scan = read_scan(out / "lidar.exr")
+    assert scan.valid.all() and scan.seed == 3 and scan.model["subrays"] == 4
+    terrain = generate("flat", seed=3, size_cells=64, cell_size_m=0.5)
+    z_ref = float(np.median(terrain.elevation_m))
+    assert scan.pose.z_m == pytest.approx(z_ref + 30.0)
+    elev, unknown, grid = read_geotiff(out / "elevation.tif")
+    assert grid.cell_size_m == 0.25 and (~unknown).sum() > 0.5 * unknown.size
+    zmin, zmax = terrain.elevation_range_m()
+    known = elev[~unknown]
+    # range quantisation is 1 cm: points stay within the terrain's span
+    assert known.min() >= zmin - 0.02 and known.max() <= zmax + 0.02
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_radar_scan_defaults(variant, tmp_path):
+    from renderers.scan import read_scan
+
+    out = tmp_path / "r"
+    rc = main(["scan", "radar", "--terrain", "rockfield", "--terrain-size", "256",
+               "--terrain-cell-size", "4", "--subrays", "64", "--return-mode", "centroid",
+               "--out", str(out)])
+    assert rc == 0
+    scan = read_scan(out / "radar.exr")
+    assert scan.shape == (8, 8) and scan.valid.all()
+    assert scan.model["range_mode"] == "centroid" and scan.model["beamwidth_deg"] == 4.4
+    assert (out / "elevation.tif").is_file()
+
+
+@pytest.mark.parametrize(("argv", "option"), [
+    (["lidar", "--divergence-mrad", "0"], "--divergence-mrad"),
+    (["lidar", "--divergence-mrad", "-1"], "--divergence-mrad"),
+    (["lidar", "--beams", "0"], "--beams"),
+    (["radar", "--beams", "0x8"], "--beams"),
+    (["lidar", "--altitude", "-5"], "--altitude"),
+    (["lidar", "--altitude", "nan"], "--altitude"),
+    (["lidar", "--subrays", "0"], "--subrays"),
+    (["lidar", "--cell-size", "0"], "--cell-size"),
+    (["radar", "--beamwidth-deg", "0"], "--beamwidth-deg"),
+    (["lidar", "--fov-deg", "200"], "--fov-deg"),
+    (["lidar", "--terrain", "moon"], "--terrain"),
+    (["lidar", "--seed", "-1"], "--seed"),
+    (["lidar", "--jitter-deg", "-1"], "--jitter-deg"),
+])
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, option):
+    out = tmp_path / "never"
+    rc = main(["scan", *argv, *SMALL, "--out", str(out)])
+    assert rc == 2
+    assert not out.exists()
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and option in err
+
+
+def test_missing_dem_exits_2(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["scan", "lidar", "--dem", str(tmp_path / "none.tif"), "--out", str(out)]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "none.tif" in err
+
+
+def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, capsys):
+    from hazard.elevation_map import read_geotiff
+    from renderers.scan import read_scan
+
+    out = tmp_path / "high"
+    rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "2000",
+               "--beams", "8", "--subrays", "2", "--out", str(out)])
+    assert rc == 0
+    assert not read_scan(out / "lidar.exr").valid.any()
+    _, unknown, _ = read_geotiff(out / "elevation.tif")
+    assert unknown.all()
+    assert "warning" in capsys.readouterr().err
+
+
+def test_attitude_seeing_no_ground_gives_unknown_map(variant, tmp_path, capsys):
+    from hazard.elevation_map import read_geotiff
+
+    out = tmp_path / "sky"
+    rc = main(["scan", "radar", "--terrain", "flat", *SMALL, "--pitch", "150",
+               "--subrays", "16", "--out", str(out)])
+    assert rc == 0
+    assert read_geotiff(out / "elevation.tif")[1].all()
+    assert "no beam returned" in capsys.readouterr().err
