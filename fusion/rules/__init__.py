@@ -1,0 +1,1 @@
+"""Certainty rule sets of the fusion, one TOML file per sensor (see fusion.certainty)."""

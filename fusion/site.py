@@ -1,0 +1,385 @@
+"""Landing-site selection from the F-hazard and certainty maps.
+
+Howard & Seraji 2004, section II-F and Fig. 9 (METHOD.md section 8): "the safe landing
+site is chosen as the safest site with the highest confidence factor located nearest
+to the original landing location". The paper picks a cell; a lander has a footprint,
+so :func:`select_site` by default asks the whole footprint disc to be safe and certain.
+
+Ranking (explicit, shared by both forms)
+----------------------------------------
+For every cell centre ``(x, y)``:
+
+1. ``H_fp`` = minimum of H over the footprint disc (cells whose centres lie within
+   ``footprint_m / 2`` of the cell centre; a single cell when ``footprint_m`` is smaller
+   than a cell). UNKNOWN cells and cells beyond the map edge count as unsafe (-1), so a
+   disc touching them never qualifies. ``B_fp`` = minimum of B over the same disc.
+2. A cell **qualifies** when ``H_fp >= safe_threshold`` (default 212.5, the crossover of
+   RISKY and SAFE in METHOD.md section 2, where SAFE becomes the set of largest degree -
+   a default of this project), ``B_fp >= min_certainty`` and, with ``max_divert_m``,
+   its distance to the target is at most ``max_divert_m``.
+3. Among qualifying cells: the highest hazard class of ``H_fp`` (UNSAFE < VERY-RISKY <
+   RISKY < SAFE, split at the set crossovers 42.5, 127.5, 212.5), then the highest
+   certainty level ``floor(B_fp / certainty_step)`` (default step 0.05, a project
+   default so that distance decides between practically equal certainties; 0 compares
+   B exactly), then the smallest distance to the target; remaining ties go to the first
+   cell in row-major order (north first, then west).
+4. Alternatives: the next best sites in the same ranking, each at least
+   ``separation_m`` (default: the footprint, at least one cell) from every site
+   already chosen, so that they are different places rather than neighbouring cells.
+
+The paper's rule is :func:`select_site_paper`: footprint of one cell, no safety or
+certainty threshold, exact certainty comparison.
+
+When no cell qualifies, :class:`NoSiteError` says why: the map is all UNKNOWN, no
+footprint is safe, no safe footprint is certain enough, or none of the safe and certain
+ones is within the divert distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import cv2
+import numpy as np
+
+from hazard.maps import HazardMap
+from scenes.errors import InputError, require_range
+
+#: Crossover points of the output sets of METHOD.md section 2 (UNSAFE|VERY-RISKY,
+#: VERY-RISKY|RISKY, RISKY|SAFE): where the set of largest degree changes.
+CLASS_EDGES = (42.5, 127.5, 212.5)
+CLASS_NAMES = ("UNSAFE", "VERY-RISKY", "RISKY", "SAFE")
+#: Default safety threshold: the RISKY/SAFE crossover (a project default).
+SAFE_THRESHOLD = 212.5
+
+
+class NoSiteError(Exception):
+    """No cell qualifies as a landing site.
+
+    Attributes
+    ----------
+    reason : str
+        ``"all_unknown"``, ``"all_unsafe"``, ``"all_uncertain"`` or ``"none_within_divert"``.
+    message : str
+        Human-readable explanation with the numbers that decided it.
+    details : dict
+        Counts and best values (JSON-serialisable).
+    """
+
+    def __init__(self, reason: str, message: str, details: dict | None = None) -> None:
+        self.reason = reason
+        self.message = message
+        self.details = details or {}
+        super().__init__(f"{reason}: {message}")
+
+    def to_dict(self) -> dict:
+        return {"error": self.reason, "reason": self.message, **self.details}
+
+
+@dataclass(frozen=True)
+class SiteSelection:
+    """A chosen landing site.
+
+    Attributes
+    ----------
+    x_m, y_m : float
+        World coordinates of the site (centre of the chosen cell), metres.
+    hazard : float
+        F-hazard H at the site's cell, 0..255 (255 safe).
+    certainty : float
+        Fused certainty B at the site's cell, 0..1.
+    divert_m : float
+        Horizontal distance from the original target, metres.
+    row, col : int
+        Cell of the site in the map's grid.
+    hazard_min : float
+        Minimum of H over the footprint disc (the value that was ranked).
+    certainty_min : float
+        Minimum of B over the footprint disc.
+    hazard_class : str
+        Class of ``hazard_min`` (UNSAFE, VERY-RISKY, RISKY, SAFE).
+    alternatives : tuple of SiteSelection
+        The next best sites (each with no alternatives of its own).
+    """
+
+    x_m: float
+    y_m: float
+    hazard: float
+    certainty: float
+    divert_m: float
+    row: int
+    col: int
+    hazard_min: float
+    certainty_min: float
+    hazard_class: str
+    alternatives: tuple = field(default_factory=tuple)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict with the short keys ``x``, ``y`` (metres) as well."""
+        d = asdict(self)
+        d["alternatives"] = [a.to_dict() for a in self.alternatives]
+        return {"x": self.x_m, "y": self.y_m, **d}
+
+
+def disc_kernel(footprint_m: float, cell_size_m: float) -> np.ndarray:
+    """Cells whose centres lie within ``footprint_m / 2`` of the centre cell.
+
+    Returns
+    -------
+    ndarray of uint8, shape (2k + 1, 2k + 1)
+    """
+    radius = 0.5 * footprint_m / cell_size_m
+    k = int(np.floor(radius + 1e-9))
+    d = np.arange(-k, k + 1)
+    return ((d[:, None] ** 2 + d[None, :] ** 2) <= radius ** 2 + 1e-9).astype(np.uint8)
+
+
+def footprint_minimum(values: np.ndarray, kernel: np.ndarray, outside: float) -> np.ndarray:
+    """Minimum of ``values`` over ``kernel`` at every cell (``outside`` beyond the edges)."""
+    v = np.ascontiguousarray(values, dtype=np.float32)
+    if kernel.size == 1:
+        return v.copy()
+    return cv2.erode(v, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=float(outside))
+
+
+def hazard_class(h: np.ndarray, edges=CLASS_EDGES) -> np.ndarray:
+    """Class index 0..3 (UNSAFE..SAFE) of hazard values; -1 below 0 (unsafe/UNKNOWN)."""
+    h = np.asarray(h)
+    return np.where(h < 0, -1, np.searchsorted(np.asarray(edges), h, side="right")).astype(
+        np.int8)
+
+
+def _check_maps(hazard: HazardMap, certainty) -> np.ndarray:
+    if not isinstance(hazard, HazardMap):
+        raise InputError("hazard", "must be a hazard.maps.HazardMap")
+    if certainty is None:
+        return hazard.known.astype(np.float32)
+    b = np.asarray(certainty, dtype=np.float32)
+    hazard.grid.check_array(b, "certainty")
+    b = np.where(hazard.unknown, np.float32(0.0), b)
+    if not (0.0 <= float(b.min()) and float(b.max()) <= 1.0):  # NaN fails too
+        raise InputError("certainty", "must lie in [0, 1] on known cells")
+    return b
+
+
+def select_site(hazard: HazardMap, certainty: np.ndarray | None, target_x_m: float,
+                target_y_m: float, *, footprint_m: float = 4.0, min_certainty: float = 0.0,
+                max_divert_m: float | None = None,
+                safe_threshold: float | None = SAFE_THRESHOLD, certainty_step: float = 0.05,
+                n_alternatives: int = 3, separation_m: float | None = None) -> SiteSelection:
+    """Choose the landing site (ranking in the module docstring).
+
+    Parameters
+    ----------
+    hazard : HazardMap
+        F-hazard map H (0..255, 255 safe) with its UNKNOWN mask and grid.
+    certainty : ndarray, shape ``hazard.grid.shape``, or None
+        Fused certainty B in [0, 1]; None: 1 where H is known, 0 where UNKNOWN.
+    target_x_m, target_y_m : float
+        Original landing target, world metres (may lie outside the map).
+    footprint_m : float
+        Lander footprint diameter, metres, >= 0 (default 4 m, METHOD.md section 9:
+        3-5 m; a project default).
+    min_certainty : float
+        Smallest acceptable footprint-minimum of B, in [0, 1].
+    max_divert_m : float, optional
+        Largest acceptable distance from the target (a reachability proxy), > 0.
+    safe_threshold : float or None
+        Smallest acceptable footprint-minimum of H, in [0, 255]; None accepts any known
+        footprint (the paper's rule).
+    certainty_step : float
+        Certainty level width for the ranking, in [0, 1); 0 compares B exactly.
+    n_alternatives : int
+        How many next best sites to return, >= 0.
+    separation_m : float, optional
+        Smallest distance between returned sites (default: ``max(footprint_m, cell)``).
+
+    Returns
+    -------
+    SiteSelection
+
+    Raises
+    ------
+    NoSiteError
+        When no cell qualifies (reason: all_unknown, all_unsafe, all_uncertain,
+        none_within_divert).
+    InputError
+        On bad parameters.
+    """
+    b = _check_maps(hazard, certainty)
+    tx = require_range("target_x_m", target_x_m)
+    ty = require_range("target_y_m", target_y_m)
+    require_range("footprint_m", footprint_m, 0.0, None)
+    require_range("min_certainty", min_certainty, 0.0, 1.0)
+    if max_divert_m is not None:
+        require_range("max_divert_m", max_divert_m, 0.0, None, low_inclusive=False)
+    if safe_threshold is not None:
+        require_range("safe_threshold", safe_threshold, 0.0, 255.0)
+    require_range("certainty_step", certainty_step, 0.0, 1.0, high_inclusive=False)
+    if int(n_alternatives) < 0:
+        raise InputError("n_alternatives", f"must be >= 0, got {n_alternatives!r}")
+    grid = hazard.grid
+    if separation_m is None:
+        separation_m = max(float(footprint_m), grid.cell_size_m)
+    require_range("separation_m", separation_m, 0.0, None)
+
+    kernel = disc_kernel(float(footprint_m), grid.cell_size_m)
+    h_eff = np.where(hazard.unknown, np.float32(-1.0), hazard.value)
+    h_fp = footprint_minimum(h_eff, kernel, -1.0)
+    b_fp = footprint_minimum(b, kernel, 0.0)
+    xs, ys = grid.x_centers_m, grid.y_centers_m
+
+    if not hazard.known.any():
+        raise NoSiteError("all_unknown", "no cell of the map is known")
+    safe = h_fp >= np.float32(safe_threshold if safe_threshold is not None else 0.0)
+    n_safe = int(np.count_nonzero(safe))
+    if n_safe == 0:
+        best = float(h_fp.max())
+        raise NoSiteError("all_unsafe",
+                          f"no {footprint_m:g} m footprint is safe: best footprint-minimum "
+                          f"hazard {max(best, 0.0):.1f} < threshold {safe_threshold}"
+                          + (" (UNKNOWN counts as unsafe)" if best < 0 else ""),
+                          {"best_hazard_min": max(best, 0.0), "safe_threshold": safe_threshold,
+                           "footprint_m": float(footprint_m)})
+    ok = safe & (b_fp >= np.float32(min_certainty))
+    if not ok.any():
+        best = float(np.max(np.where(safe, b_fp, np.float32(-1.0))))
+        raise NoSiteError("all_uncertain",
+                          f"{n_safe} safe footprints, but the best footprint-minimum "
+                          f"certainty is {best:.3f} < {min_certainty:g}",
+                          {"n_safe": n_safe, "best_certainty_min": best,
+                           "min_certainty": float(min_certainty)})
+    rows_sl, cols_sl = slice(0, grid.rows), slice(0, grid.cols)
+    if max_divert_m is not None:
+        k, dist = _nearest(ok, xs, ys, tx, ty)
+        if dist > max_divert_m:
+            n_ok = int(np.count_nonzero(ok))
+            raise NoSiteError("none_within_divert",
+                              f"{n_ok} safe and certain footprints, the nearest is "
+                              f"{dist:.2f} m from the target > max divert {max_divert_m:g} m",
+                              {"n_safe_certain": n_ok, "nearest_m": dist,
+                               "max_divert_m": float(max_divert_m)})
+        # Work on the divert circle's bounding window only, the circle masked in it.
+        rows_sl, cols_sl = _window(grid, tx, ty, float(max_divert_m))
+        sub_x, sub_y = xs[cols_sl], ys[rows_sl]
+        ok = ok[rows_sl, cols_sl] & (((sub_y[:, None] - ty) ** 2 + (sub_x[None, :] - tx) ** 2)
+                                     <= float(max_divert_m) ** 2)
+        h_fp, b_fp = h_fp[rows_sl, cols_sl], b_fp[rows_sl, cols_sl]
+        xs, ys = sub_x, sub_y
+
+    remaining = ok.copy()
+    picks: list[tuple[int, int]] = []
+    sep_cells = int(np.ceil(float(separation_m) / grid.cell_size_m))
+    group = None
+    for _ in range(1 + int(n_alternatives)):
+        # The top group of the ranking among the remaining cells (class, then certainty
+        # level); it stays the top group for as long as any of its cells remains.
+        if group is None or not group.any():
+            if not remaining.any():
+                break
+            group = _top_group(remaining, h_fp, b_fp, certainty_step)
+        r, c = _nearest(group, xs, ys, tx, ty)[0]
+        picks.append((r, c))
+        # Later sites must be at least separation_m from this one.
+        r0, r1 = max(0, r - sep_cells), min(len(ys), r + sep_cells + 1)
+        c0, c1 = max(0, c - sep_cells), min(len(xs), c + sep_cells + 1)
+        sep2 = (ys[r0:r1, None] - ys[r]) ** 2 + (xs[None, c0:c1] - xs[c]) ** 2
+        keep = sep2 >= float(separation_m) ** 2
+        keep[r - r0, c - c0] = False
+        remaining[r0:r1, c0:c1] &= keep
+        group[r0:r1, c0:c1] &= keep
+
+    def site(r: int, c: int, alternatives=()) -> SiteSelection:
+        gr, gc = r + rows_sl.start, c + cols_sl.start
+        hm = float(h_fp[r, c])
+        return SiteSelection(x_m=float(xs[c]), y_m=float(ys[r]),
+                             hazard=float(hazard.value[gr, gc]), certainty=float(b[gr, gc]),
+                             divert_m=float(np.hypot(xs[c] - tx, ys[r] - ty)), row=gr, col=gc,
+                             hazard_min=hm, certainty_min=float(b_fp[r, c]),
+                             hazard_class=CLASS_NAMES[int(hazard_class(np.array([hm]))[0])],
+                             alternatives=tuple(alternatives))
+
+    return site(*picks[0], [site(r, c) for r, c in picks[1:]])
+
+
+def _top_group(remaining: np.ndarray, h_fp: np.ndarray, b_fp: np.ndarray,
+               certainty_step: float) -> np.ndarray:
+    """Cells of ``remaining`` in the best hazard class and, within it, the best certainty
+    level ``floor(B / step)`` (exact B when ``step`` is 0)."""
+    edges = np.asarray(CLASS_EDGES, dtype=np.float32)
+    h_top = float(np.max(np.where(remaining, h_fp, np.float32(-1.0))))
+    top_class = int(hazard_class(np.array([h_top], np.float32))[0])
+    group = remaining & (h_fp >= edges[top_class - 1]) if top_class > 0 else remaining.copy()
+    b_top = float(np.max(np.where(group, b_fp, np.float32(-1.0))))
+    if certainty_step > 0:
+        step = np.float32(certainty_step)
+        level = np.floor(np.float32(b_top) / step + np.float32(1e-6))
+        group &= (b_fp / step + np.float32(1e-6)) >= level
+    else:
+        group &= b_fp == np.float32(b_top)
+    return group
+
+
+def _window(grid, tx: float, ty: float, radius_m: float) -> tuple[slice, slice]:
+    """Row and column slices of the cells whose centres may lie within ``radius_m``."""
+    r_lo, c_lo = grid.fractional_rc_of(tx - radius_m, ty + radius_m)
+    r_hi, c_hi = grid.fractional_rc_of(tx + radius_m, ty - radius_m)
+    r0 = int(np.clip(np.floor(r_lo), 0, grid.rows))
+    r1 = int(np.clip(np.ceil(r_hi) + 1, r0, grid.rows))
+    c0 = int(np.clip(np.floor(c_lo), 0, grid.cols))
+    c1 = int(np.clip(np.ceil(c_hi) + 1, c0, grid.cols))
+    return slice(r0, r1), slice(c0, c1)
+
+
+def _nearest(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray, tx: float,
+             ty: float) -> tuple[tuple[int, int], float]:
+    """The True cell of ``mask`` nearest to ``(tx, ty)`` (ties: first in row-major order).
+
+    Searches growing windows around the target: a window's best is final once it is
+    strictly nearer than any cell outside the window can be.
+    """
+    rows, cols = mask.shape
+    step = float(abs(xs[1] - xs[0])) if cols > 1 else float(abs(ys[0] - ys[-1]) or 1.0)
+    if rows > 1:
+        step = max(step, float(abs(ys[0] - ys[1])))
+    # Fractional position of the target in cell units (rows run south).
+    fr = (ys[0] - ty) / step
+    fc = (tx - xs[0]) / step
+    half = 8
+    while True:
+        r0 = int(np.clip(np.floor(fr) - half, 0, rows))
+        r1 = int(np.clip(np.ceil(fr) + half + 1, r0, rows))
+        c0 = int(np.clip(np.floor(fc) - half, 0, cols))
+        c1 = int(np.clip(np.ceil(fc) + half + 1, c0, cols))
+        whole = r0 == 0 and c0 == 0 and r1 == rows and c1 == cols
+        sub = mask[r0:r1, c0:c1]
+        if sub.any():
+            d2 = (ys[r0:r1, None] - ty) ** 2 + (xs[None, c0:c1] - tx) ** 2
+            d2 = np.where(sub, d2, np.inf)
+            k = int(np.argmin(d2))
+            best = float(d2.reshape(-1)[k])
+            # Nearest possible centre outside the window, over the sides not at the edge.
+            bound = np.inf
+            if r0 > 0:
+                bound = min(bound, ys[r0 - 1] - ty)
+            if r1 < rows:
+                bound = min(bound, ty - ys[r1])
+            if c0 > 0:
+                bound = min(bound, tx - xs[c0 - 1])
+            if c1 < cols:
+                bound = min(bound, xs[c1] - tx)
+            if whole or (bound > 0 and best < bound ** 2):
+                r, c = divmod(k, c1 - c0)
+                return (r0 + r, c0 + c), float(np.sqrt(best))
+        elif whole:
+            raise NoSiteError("all_unsafe", "no qualifying cell")  # callers checked mask.any()
+        half *= 2
+
+
+def select_site_paper(hazard: HazardMap, certainty: np.ndarray | None, target_x_m: float,
+                      target_y_m: float, n_alternatives: int = 3) -> SiteSelection:
+    """The paper's rule: the safest cell (highest hazard class), then the highest
+    certainty (exact), then the nearest to the target; no footprint, no thresholds."""
+    return select_site(hazard, certainty, target_x_m, target_y_m, footprint_m=0.0,
+                       min_certainty=0.0, max_divert_m=None, safe_threshold=None,
+                       certainty_step=0.0, n_alternatives=n_alternatives)

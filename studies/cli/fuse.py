@@ -1,0 +1,165 @@
+"""``landsight fuse``: fuse the sensors' T-hazard maps of one frame.
+
+Input files: in every ``DIR`` given, each ``*.exr`` whose landsight header has a
+``grid`` and a ``sensor`` (as :meth:`hazard.maps.HazardMap.write` records them, e.g.
+``camera.hazard.exr``, ``lidar.hazard.exr``, ``radar.hazard.exr``) is one sensor's map;
+files whose sensor is ``fused``, ``truth`` or ``unknown`` and files without a grid (raw
+frames, scans) are skipped. Two maps of the same sensor are an error.
+
+A map is on the ground (world grid) unless its metadata says ``"frame": "image"``; an
+image-space map then needs ``"sensor_pose"`` (a :class:`scenes.pose.Pose` dict) and
+``"intrinsics"`` (``fov_deg``, ``rows``, ``cols``) in its metadata, and is projected onto
+the ground plane the active sensors measured (median of their ``elevation_m`` layers),
+or else ``sensor_pose.z_m - altitude``.
+
+Certainty rules: ``--certainty-rules paper`` (the paper's altitude rules, one set per
+sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and, where the
+camera map has a layer ``incidence_deg``, the local incidence). A sensor without a
+shipped set (a fourth sensor) names its TOML file with ``--sensor-rules NAME=PATH``.
+
+Output: ``OUT/fused.exr`` (channels ``H``, ``B``, ``unknown``; grid in the header) and
+``OUT/fused.png`` (H and B side by side); the last line of stdout is one JSON object.
+Bad input exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError, require_range
+
+SKIPPED_SENSORS = ("fused", "truth", "unknown", "")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("fuse", help="fuse the T-hazard maps of one frame",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="folders holding *.exr hazard maps")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default: the first DIR)")
+    p.add_argument("--altitude", default=None, metavar="M",
+                   help="spacecraft distance to the surface, metres, > 0 (default: each map's "
+                        "metadata altitude_m)")
+    p.add_argument("--certainty-rules", default="paper", choices=("paper", "sun-aware"),
+                   help="certainty rule family (default paper)")
+    p.add_argument("--sun-elevation", default=None, metavar="DEG",
+                   help="sun elevation, degrees in (0, 90] (needed by sun-aware)")
+    p.add_argument("--sensor-rules", action="append", default=[], metavar="NAME=PATH",
+                   help="certainty rule set TOML of a sensor (repeatable)")
+    p.add_argument("--form", default="literal", choices=("literal", "general"),
+                   help="eq. 5: set of largest degree (literal, default) or every set")
+    p.add_argument("--placement", default="general", choices=("general", "nadir"),
+                   help="data transformation: full pose (default) or the paper's eqs. 2-4")
+    p.add_argument("--resample", default="nearest", choices=("nearest", "area"),
+                   help="resampling onto the common grid (default nearest)")
+    p.add_argument("--cell-size", default=None, metavar="M",
+                   help="common grid cell size, metres, > 0 (default: coarsest map)")
+    p.set_defaults(func=run)
+
+
+def find_maps(dirs) -> list[Path]:
+    """The sensor hazard map files in ``dirs`` (see the module docstring)."""
+    from scenes.exr import read_exr
+
+    found = []
+    for d in dirs:
+        d = Path(d)
+        if not d.is_dir():
+            raise InputError("DIR", f"{d} is not a folder")
+        for f in sorted(d.glob("*.exr")):
+            _, meta = read_exr(f)
+            if "grid" in meta and meta.get("sensor", "") not in SKIPPED_SENSORS:
+                found.append(f)
+    return found
+
+
+def _sensor_rules(items) -> dict:
+    out = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not path.endswith(".toml"):
+            raise InputError("--sensor-rules", f"must be NAME=PATH.toml, got {item!r}")
+        out[name] = path
+    return out
+
+
+def run(args) -> int:
+    from fusion.certainty import rule_set_name
+    from fusion.pipeline import fuse_sensors
+    from fusion.sensors import SensorIntrinsics, SensorMapInput
+    from hazard.maps import HazardMap
+    from scenes.pose import Pose
+
+    altitude = (None if args.altitude is None else
+                require_range("--altitude", args.altitude, 0.0, None, low_inclusive=False))
+    sun = (None if args.sun_elevation is None else
+           require_range("--sun-elevation", args.sun_elevation, 0.0, 90.0,
+                         low_inclusive=False))
+    if args.certainty_rules == "sun-aware" and sun is None:
+        raise InputError("--sun-elevation", "is required with --certainty-rules sun-aware")
+    cell = (None if args.cell_size is None else
+            require_range("--cell-size", args.cell_size, 0.0, None, low_inclusive=False))
+    extra_rules = _sensor_rules(args.sensor_rules)
+    out = Path(args.out) if args.out else Path(args.dirs[0])
+
+    files = find_maps(args.dirs)
+    if not files:
+        raise InputError("DIR", f"no sensor hazard maps (*.exr with a grid and a sensor) in "
+                                f"{', '.join(args.dirs)}")
+    sensors = []
+    elevations = []
+    image_grounds = []
+    for f in files:
+        hm = HazardMap.read(f)
+        meta = hm.metadata
+        if any(s.name == hm.sensor for s in sensors):
+            raise InputError(str(f), f"a second map of sensor {hm.sensor!r}")
+        alt = altitude if altitude is not None else meta.get("altitude_m")
+        if alt is None:
+            raise InputError("--altitude", f"required: {f} has no altitude_m in its metadata")
+        alt = require_range("--altitude", alt, 0.0, None, low_inclusive=False)
+        rules = extra_rules.get(hm.sensor, rule_set_name(hm.sensor, args.certainty_rules))
+        context = {"sun_elevation_deg": sun} if sun is not None else {}
+        if meta.get("frame", "ground") == "image":
+            try:
+                pose = Pose.from_dict(meta["sensor_pose"])
+                intr = SensorIntrinsics.from_dict(meta["intrinsics"])
+            except (KeyError, TypeError, ValueError) as exc:
+                raise InputError(str(f), f"image-space map needs sensor_pose and intrinsics "
+                                         f"in its metadata ({exc})") from None
+            image_grounds.append(pose.z_m - alt)
+            sensors.append(SensorMapInput(hm.sensor, hm, pose, intr, altitude_m=alt,
+                                          certainty_rules=rules, frame="image",
+                                          context=context))
+        else:
+            if "elevation_m" in hm.layers:
+                layer = np.asarray(hm.layers["elevation_m"], dtype=np.float64)
+                ok = hm.known & np.isfinite(layer)
+                elevations.append(layer[ok])
+            cx, cy = hm.grid.center_m
+            sensors.append(SensorMapInput(hm.sensor, hm, Pose(cx, cy, alt), altitude_m=alt,
+                                          certainty_rules=rules, context=context))
+    ground = None
+    if any(s.frame == "image" for s in sensors):
+        samples = np.concatenate(elevations) if elevations else np.array([])
+        ground = float(np.median(samples)) if samples.size else float(np.median(image_grounds))
+    fm = fuse_sensors(sensors, form=args.form, placement=args.placement, methods=args.resample,
+                      cell_size_m=cell, ground_z_m=ground)
+    out.mkdir(parents=True, exist_ok=True)
+    exr = fm.write(out / "fused.exr")
+    png = fm.to_png(out / "fused.png")
+    known = fm.hazard.known
+    summary = {"fused": str(exr), "png": str(png), "sensors": list(fm.sensors),
+               "inputs": [str(f) for f in files], "grid": fm.grid.to_dict(),
+               "coverage": float(known.mean()),
+               "mean_certainty": float(fm.certainty[known].mean()) if known.any() else 0.0,
+               "certainty_rules": fm.metadata["certainty_rules"]}
+    print(f"fused {len(files)} maps ({', '.join(fm.sensors)}) onto {fm.grid.rows} x "
+          f"{fm.grid.cols} cells of {fm.grid.cell_size_m:g} m -> {exr}")
+    print(json.dumps(summary))
+    return 0

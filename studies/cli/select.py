@@ -1,0 +1,97 @@
+"""``landsight select``: choose a landing site on a hazard or fused map.
+
+Reads a ``hazard.exr`` (a T-hazard map written by :meth:`hazard.maps.HazardMap.write`,
+value channel ``T``; certainty is then 1 wherever the map is known) or a ``fused.exr``
+(channels ``H``, ``B``, ``unknown``, :meth:`fusion.fuse.FusedMap.write`) and applies
+:func:`fusion.site.select_site` (footprint-aware, the default) or, with ``--paper``,
+the paper's cell rule :func:`fusion.site.select_site_paper`.
+
+The last line of stdout is one JSON object: the site with at least ``x``, ``y``
+(metres, in the map's georeferenced frame), ``hazard``, ``certainty``, ``divert_m``,
+plus the footprint minima and the alternatives. When no site qualifies it is
+``{"error": <reason>, "reason": <explanation>, ...}`` and the exit code is 1. Bad input
+exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from scenes.errors import InputError, require_range
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("select", help="choose a landing site on a hazard/fused map",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--hazard", required=True, metavar="FILE",
+                   help="hazard.exr (channel T) or fused.exr (channels H, B)")
+    p.add_argument("--target-x", required=True, metavar="M", help="target x (east), metres")
+    p.add_argument("--target-y", required=True, metavar="M", help="target y (north), metres")
+    p.add_argument("--footprint", default="4", metavar="M",
+                   help="lander footprint diameter, metres, >= 0 (default 4)")
+    p.add_argument("--min-certainty", default="0", metavar="B",
+                   help="smallest footprint-minimum certainty, [0, 1] (default 0)")
+    p.add_argument("--max-divert", default=None, metavar="M",
+                   help="largest distance from the target, metres, > 0 (default: none)")
+    p.add_argument("--safe-threshold", default="212.5", metavar="H",
+                   help="smallest footprint-minimum hazard, [0, 255] (default 212.5, the "
+                        "RISKY/SAFE crossover)")
+    p.add_argument("--certainty-step", default="0.05", metavar="DB",
+                   help="certainty level width of the ranking, [0, 1) (default 0.05)")
+    p.add_argument("--alternatives", default="3", metavar="N",
+                   help="number of next best sites to report, >= 0 (default 3)")
+    p.add_argument("--paper", action="store_true",
+                   help="the paper's rule: one cell, no thresholds (ignores the options above "
+                        "except the target)")
+    p.set_defaults(func=run)
+
+
+def load_map(path: str):
+    """``(HazardMap, certainty or None)`` from a fused.exr or a hazard.exr."""
+    from fusion.fuse import FusedMap
+    from hazard.maps import HazardMap
+    from scenes.exr import read_exr
+
+    channels, meta = read_exr(path)
+    if "grid" not in meta:
+        raise InputError("--hazard", f"{path} has no landsight grid (not a hazard map)")
+    if {"H", "B"} <= set(channels):
+        fm = FusedMap.read(path)
+        return fm.hazard, fm.certainty
+    return HazardMap.read(path), None
+
+
+def run(args) -> int:
+    from fusion.site import NoSiteError, select_site, select_site_paper
+
+    tx = require_range("--target-x", args.target_x)
+    ty = require_range("--target-y", args.target_y)
+    footprint = require_range("--footprint", args.footprint, 0.0, None)
+    min_b = require_range("--min-certainty", args.min_certainty, 0.0, 1.0)
+    divert = (None if args.max_divert is None else
+              require_range("--max-divert", args.max_divert, 0.0, None, low_inclusive=False))
+    thr = require_range("--safe-threshold", args.safe_threshold, 0.0, 255.0)
+    step = require_range("--certainty-step", args.certainty_step, 0.0, 1.0,
+                         high_inclusive=False)
+    n_alt = require_range("--alternatives", args.alternatives, 0, 1000)
+    if n_alt != int(n_alt):
+        raise InputError("--alternatives", f"must be a whole number, got {args.alternatives!r}")
+    hazard, certainty = load_map(args.hazard)
+    try:
+        if args.paper:
+            site = select_site_paper(hazard, certainty, tx, ty, n_alternatives=int(n_alt))
+        else:
+            site = select_site(hazard, certainty, tx, ty, footprint_m=footprint,
+                               min_certainty=min_b, max_divert_m=divert, safe_threshold=thr,
+                               certainty_step=step, n_alternatives=int(n_alt))
+    except NoSiteError as exc:
+        print(f"no landing site: {exc.message}")
+        print(json.dumps(exc.to_dict()))
+        return 1
+    print(f"site ({site.x_m:.2f}, {site.y_m:.2f}) m: H {site.hazard:.1f} "
+          f"(footprint min {site.hazard_min:.1f}, {site.hazard_class}), B {site.certainty:.3f}, "
+          f"divert {site.divert_m:.2f} m")
+    print(json.dumps(site.to_dict()))
+    return 0

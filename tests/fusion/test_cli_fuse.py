@@ -1,0 +1,103 @@
+"""``landsight fuse`` end to end on hand-built hazard files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fusion.fuse import FusedMap
+from hazard.maps import HazardMap
+from scenes.exr import read_exr
+from scenes.grid import GeoGrid
+from studies.cli import main
+
+# Altitude 100 m is fully NEAR: beta camera 1 (HIGH), lidar 0.5 (MEDIUM), radar 0.1 (LOW).
+B_C, B_L, B_R = 1.0, 0.5, 0.1
+
+
+def write_frame(d, lidar_unknown_quadrant=True):
+    fine = GeoGrid(0.0, 8.0, 1.0, 8, 8)
+    coarse = GeoGrid(0.0, 8.0, 4.0, 2, 2)
+    lu = np.zeros((8, 8), bool)
+    if lidar_unknown_quadrant:
+        lu[:4, :4] = True  # the lidar did not see the north-west quadrant
+    HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), fine, "camera").write(
+        d / "camera.hazard.exr")
+    HazardMap(np.full((8, 8), 170.0), lu, fine, "lidar").write(d / "lidar.hazard.exr")
+    HazardMap(np.full((2, 2), 85.0), np.zeros((2, 2), bool), coarse, "radar").write(
+        d / "radar.hazard.exr")
+    # Not sensor maps: a truth map and a raw frame without a grid are skipped.
+    HazardMap(np.zeros((2, 2)), np.zeros((2, 2), bool), coarse, "truth").write(d / "truth.exr")
+    from scenes.exr import write_exr
+
+    write_exr(d / "camera.exr", {"R": np.zeros((4, 4))}, {"pose": {}})
+
+
+def test_fuse_three_sensors_by_hand(tmp_path, capsys):
+    write_frame(tmp_path)
+    rc = main(["fuse", str(tmp_path), "--altitude", "100"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert sorted(summary["sensors"]) == ["camera", "lidar", "radar"]
+    ch, meta = read_exr(tmp_path / "fused.exr")
+    assert set(ch) == {"H", "B", "unknown"}
+    assert meta["grid"]["cell_size_m"] == 4.0  # coarsest cell
+    fm = FusedMap.read(tmp_path / "fused.exr")
+    all3 = (B_C * 255 * 42.5 + B_L * 170 * 85 + B_R * 85 * 85) / (B_C * 42.5 + B_L * 85 + B_R * 85)
+    no_lidar = (B_C * 255 * 42.5 + B_R * 85 * 85) / (B_C * 42.5 + B_R * 85)
+    np.testing.assert_allclose(fm.hazard.value, [[no_lidar, all3], [all3, all3]], rtol=1e-5)
+    np.testing.assert_allclose(fm.certainty, [[(B_C + B_R) / 3, (B_C + B_L + B_R) / 3],
+                                              [(B_C + B_L + B_R) / 3] * 2], rtol=1e-5)
+    assert (tmp_path / "fused.png").is_file()
+
+
+def test_fuse_sun_aware_low_sun_lowers_camera(tmp_path, capsys):
+    write_frame(tmp_path, lidar_unknown_quadrant=False)
+    out = tmp_path / "out"
+    assert main(["fuse", str(tmp_path), "--altitude", "100", "--certainty-rules", "sun-aware",
+                 "--sun-elevation", "5", "--out", str(out)]) == 0
+    fm = FusedMap.read(out / "fused.exr")
+    # Camera certainty is LOW (peak 0.1) at a 5 deg sun.
+    np.testing.assert_allclose(fm.certainty, (0.1 + B_L + B_R) / 3, rtol=1e-5)
+
+
+@pytest.mark.parametrize("argv", [
+    ["--altitude", "-5"],
+    ["--certainty-rules", "sun-aware", "--altitude", "100"],
+    ["--sensor-rules", "sonar", "--altitude", "100"],
+])
+def test_fuse_bad_input_exits_2(tmp_path, capsys, argv):
+    write_frame(tmp_path)
+    assert main(["fuse", str(tmp_path), *argv]) == 2
+    assert "error" in capsys.readouterr().err
+
+
+def test_fuse_empty_folder_and_missing_altitude_exit_2(tmp_path, capsys):
+    assert main(["fuse", str(tmp_path), "--altitude", "100"]) == 2
+    write_frame(tmp_path)
+    assert main(["fuse", str(tmp_path)]) == 2  # no --altitude and none in metadata
+    assert "--altitude" in capsys.readouterr().err
+
+
+def test_fuse_places_an_image_space_camera_map(tmp_path, capsys):
+    # Lidar on a world grid 8 x 8 m with an elevation layer at z = -2 m; the camera map is
+    # in image space, nadir at z = 98 m (100 m above that ground), spanning exactly 8 m.
+    grid = GeoGrid(0.0, 8.0, 1.0, 8, 8)
+    HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), grid, "lidar",
+              layers={"elevation_m": np.full((8, 8), -2.0)}).write(tmp_path / "lidar.hazard.exr")
+    fov = 2 * np.degrees(np.arctan(4.0 / 100.0))
+    v = np.full((8, 8), 255.0)
+    v[:, :4] = 0.0  # the west half of the image is UNSAFE
+    meta = {"frame": "image", "sensor_pose": {"x_m": 4.0, "y_m": 4.0, "z_m": 98.0},
+            "intrinsics": {"fov_deg": fov, "rows": 8, "cols": 8}}
+    HazardMap(v, np.zeros((8, 8), bool), GeoGrid(0, 0, 1, 8, 8), "camera",
+              metadata=meta).write(tmp_path / "camera.hazard.exr")
+    assert main(["fuse", str(tmp_path), "--altitude", "100"]) == 0
+    fm = FusedMap.read(tmp_path / "fused.exr")
+    assert fm.grid.shape == (8, 8)
+    west = (B_C * 0 * 42.5 + B_L * 170 * 85) / (B_C * 42.5 + B_L * 85)
+    east = (B_C * 255 * 42.5 + B_L * 170 * 85) / (B_C * 42.5 + B_L * 85)
+    np.testing.assert_allclose(fm.hazard.value[:, :4], west, rtol=1e-5)
+    np.testing.assert_allclose(fm.hazard.value[:, 4:], east, rtol=1e-5)

@@ -1,0 +1,75 @@
+"""``landsight select`` on hazard.exr and fused.exr files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fusion.fuse import fuse_maps
+from hazard.maps import HazardMap
+from scenes.grid import GeoGrid
+from studies.cli import main
+
+
+def _last_json(capsys):
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_select_on_hazard_exr(tmp_path, capsys):
+    grid = GeoGrid(1000.0, 2000.0, 0.5, 20, 20)  # x 1000..1010, y 1990..2000
+    v = np.full((20, 20), 255.0)
+    v[8:12, 8:12] = 0.0  # a rock at the target
+    path = HazardMap(v, np.zeros((20, 20), bool), grid, "lidar").write(tmp_path / "h.exr")
+    rc = main(["select", "--hazard", str(path), "--target-x", "1005", "--target-y", "1995",
+               "--footprint", "2"])
+    assert rc == 0
+    site = _last_json(capsys)
+    # Nearest disc centre whose 1 m radius clears the rock cells (x, y in [1004, 1006]):
+    # brute force over cell centres.
+    xs = 1000.25 + 0.5 * np.arange(20)
+    ys = 2000 - 0.25 - 0.5 * np.arange(20)
+    best = None
+    for y in ys:
+        for x in xs:
+            cells = [(cx, cy) for cy in ys for cx in xs if np.hypot(cx - x, cy - y) <= 1.0]
+            if len(cells) < 13 or any(1004 < cx < 1006 and 1994 < cy < 1996 for cx, cy in cells):
+                continue  # disc leaves the map or touches the rock
+            d = np.hypot(x - 1005, y - 1995)
+            if best is None or d < best[0] - 1e-9:
+                best = (d, x, y)
+    assert site["divert_m"] == pytest.approx(best[0])
+    assert site["certainty"] == 1.0 and site["hazard"] == 255.0
+    assert {"x", "y", "hazard", "certainty", "divert_m"} <= set(site)
+
+
+def test_select_on_fused_exr_and_no_site(tmp_path, capsys):
+    grid = GeoGrid(0.0, 2.0, 1.0, 2, 2)
+    maps = [HazardMap(np.array([[255.0, 170.0], [170.0, 170.0]]), np.zeros((2, 2), bool), grid,
+                      "camera"),
+            HazardMap(np.full((2, 2), 255.0), np.array([[False, True], [True, True]]), grid,
+                      "lidar")]
+    fm = fuse_maps(maps, [0.9, 0.6])
+    path = fm.write(tmp_path / "fused.exr")
+    assert main(["select", "--hazard", str(path), "--target-x", "1.5", "--target-y", "0.5",
+                 "--footprint", "0"]) == 0
+    site = _last_json(capsys)
+    assert (site["x"], site["y"]) == (0.5, 1.5)  # the only SAFE cell
+    assert site["certainty"] == pytest.approx((0.9 + 0.6) / 2)
+    assert site["divert_m"] == pytest.approx(np.sqrt(2.0))
+    rc = main(["select", "--hazard", str(path), "--target-x", "1.5", "--target-y", "0.5",
+               "--footprint", "0", "--min-certainty", "0.9"])
+    assert rc == 1
+    err = _last_json(capsys)
+    assert err["error"] == "all_uncertain" and "reason" in err
+
+
+def test_select_bad_input_exits_2(tmp_path, capsys):
+    assert main(["select", "--hazard", str(tmp_path / "none.exr"), "--target-x", "0",
+                 "--target-y", "0"]) == 2
+    path = HazardMap(np.full((2, 2), 255.0), np.zeros((2, 2), bool),
+                     GeoGrid(0, 2, 1, 2, 2)).write(tmp_path / "h.exr")
+    assert main(["select", "--hazard", str(path), "--target-x", "0", "--target-y", "0",
+                 "--min-certainty", "2"]) == 2
+    assert "--min-certainty" in capsys.readouterr().err
