@@ -132,6 +132,18 @@ class RulesConfig(_Strict):
     fusion_form: Literal["literal", "general"] = "literal"
 
 
+class FusionConfig(_Strict):
+    """Common grid and placement of the fusion.
+
+    ``cell_size_m = None`` is the paper's choice (the coarsest sensor's cells); the
+    default 1 m is this project's, so that the lander footprint spans several cells.
+    """
+
+    cell_size_m: Annotated[float, Field(gt=0, le=100)] | None = 1.0
+    placement: Literal["general", "nadir"] = "general"
+    resample: Literal["nearest", "area"] = "nearest"
+
+
 class SiteConfig(_Strict):
     target_x_m: float = 0.0
     target_y_m: float = 0.0
@@ -175,6 +187,7 @@ class StudyConfig(_Strict):
     spacecraft: SpacecraftConfig = SpacecraftConfig()
     sensors: SensorsConfig = SensorsConfig()
     rules: RulesConfig = RulesConfig()
+    fusion: FusionConfig = FusionConfig()
     site: SiteConfig = SiteConfig()
     sweep: dict[str, list[Any] | RangeSpec] = {}
 

@@ -1,0 +1,294 @@
+"""One study sample end to end (paper Fig. 1 inside the simulation).
+
+terrain -> Mitsuba scene -> each sensor of the suite images the terrain from the
+spacecraft's pose (camera frame, lidar and radar range scans) -> T-hazard maps
+(:mod:`hazard`) -> alignment, certainty, F-hazard and certainty maps, site selection
+(:mod:`fusion`) -> scores against ground truth known from the terrain itself
+(:mod:`studies.metrics`).
+
+Only what the spacecraft would know places and fuses the maps (poses, intrinsics,
+its own ranges); ground truth is computed separately and used for scoring only.
+Every product is written atomically into the sample folder (see :mod:`studies.store`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError
+from scenes.grid import GeoGrid
+from scenes.pose import Attitude, Mount, Pose
+from scenes.sun import Sun
+from scenes.surface import Surface
+from scenes.terrain import Terrain
+from studies.config import MountConfig, Sample, StudyConfig, TerrainConfig
+
+#: A lidar/radar elevation cell spans this many beam spacings on the ground (project default).
+CELLS_PER_BEAM_SPACING = 1.0
+
+
+def sample_seed(study_seed: int, index: int) -> int:
+    """A stable 31-bit seed per sample (independent streams for every index)."""
+    return int(np.random.SeedSequence([int(study_seed), int(index)]).generate_state(1)[0]
+               & 0x7FFFFFFF)
+
+
+def make_terrain(cfg: TerrainConfig) -> Terrain:
+    """The study's terrain: a procedural kind with its seed, or a real DEM."""
+    if cfg.dem is not None:
+        from scenes.dem import load_dem
+
+        return load_dem(cfg.dem)
+    from scenes.procedural import generate
+
+    return generate(cfg.kind, seed=cfg.seed, size_cells=cfg.size_cells,
+                    cell_size_m=cfg.cell_size_m)
+
+
+def make_mount(cfg: MountConfig) -> Mount:
+    return Mount(cfg.offset_x_m, cfg.offset_y_m, cfg.offset_z_m,
+                 Attitude(cfg.roll_deg, cfg.pitch_deg, cfg.yaw_deg))
+
+
+def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
+    """Spacecraft above the terrain's median elevation, with optional attitude jitter."""
+    sc = config.spacecraft
+    ground_z = float(np.median(terrain.elevation_m[terrain.valid_mask]))
+    jitter = np.zeros(3)
+    if sc.attitude_jitter_deg > 0:
+        jitter = np.random.default_rng([seed, 17]).normal(0.0, sc.attitude_jitter_deg, 3)
+    att = Attitude(sc.roll_deg + jitter[0], sc.pitch_deg + jitter[1], sc.yaw_deg + jitter[2])
+    return Pose(sc.x_m, sc.y_m, ground_z + sc.altitude_m, att)
+
+
+def _odd(n: float) -> int:
+    k = max(3, int(round(n)))
+    return k if k % 2 else k + 1
+
+
+@dataclass(frozen=True)
+class SensorProducts:
+    """What one sensor produced in a sample."""
+
+    name: str
+    fusion_input: object
+    files: tuple[str, ...]
+
+
+def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
+    from fusion.certainty import rule_set_name
+    from fusion.sensors import SensorIntrinsics, SensorMapInput
+    from hazard.thazard import camera_hazard
+    from renderers.camera import CameraModel, RenderSettings, render_frame
+    from renderers.frame import write_frame, write_preview_png
+
+    cc = config.sensors.camera
+    if cc.fov_deg is not None:
+        cam = CameraModel.from_fov(cc.fov_deg, cc.resolution_px)
+    elif cc.ifov_mrad is not None:
+        cam = CameraModel(cc.resolution_px, cc.resolution_px, cc.ifov_mrad)
+    else:
+        cam = CameraModel(cc.resolution_px, cc.resolution_px)
+    mount = make_mount(cc.mount)
+    pose = mount.sensor_pose(sc_pose)
+    frame = render_frame(ts, cam, pose, settings=RenderSettings(spp=cc.spp, seed=seed,
+                                                                integrator=cc.integrator))
+    write_frame(frame, sdir / "camera.exr")
+    write_preview_png(frame, sdir / "camera.png")
+    # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
+    gsd_m = config.spacecraft.altitude_m * cam.ifov_mrad * 1e-3
+    window_px = _odd((cc.window_m or lander.footprint_m) / gsd_m)
+    image_grid = GeoGrid(0.0, 0.0, 1.0, *frame.shape)  # image space until fusion places it
+    hz = camera_hazard(frame.dn.astype(np.float64), image_grid, unknown=~frame.valid,
+                       window_px=window_px, lander=lander, sensor="camera",
+                       keep_strengths=False)
+    intr = SensorIntrinsics(cam.fov_x_deg, *frame.shape)
+    hz = type(hz)(value=hz.value, unknown=hz.unknown, grid=hz.grid, sensor="camera",
+                  layers=hz.layers, metadata={**hz.metadata, "frame": "image",
+                                              "sensor_pose": pose.to_dict(),
+                                              "intrinsics": intr.to_dict()})
+    hz.write(sdir / "camera_hazard.exr")
+    inp = SensorMapInput("camera", hz, pose=sc_pose, intrinsics=intr, mount=mount,
+                         altitude_m=config.spacecraft.altitude_m,
+                         certainty_rules=rule_set_name("camera", config.rules.certainty),
+                         frame="image",
+                         context={"sun_elevation_deg": config.sun.elevation_deg})
+    return inp, frame
+
+
+def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path,
+            lander, terrain: Terrain):
+    import warnings
+
+    from fusion.certainty import rule_set_name
+    from fusion.sensors import SensorIntrinsics, SensorMapInput
+    from hazard.elevation_map import elevation_from_scan, write_geotiff
+    from hazard.maps import HazardMap
+    from hazard.thazard import active_sensor_hazard
+    from renderers.scan import write_scan
+
+    if name == "lidar":
+        from renderers.lidar import LidarModel, scan_lidar
+
+        lc = config.sensors.lidar
+        model = LidarModel(rows=lc.beams, cols=lc.beams, fov_x_deg=lc.fov_deg,
+                           fov_y_deg=lc.fov_deg, divergence_mrad=lc.divergence_mrad,
+                           subrays=lc.subrays, return_mode=lc.return_mode, noise_m=lc.noise_m)
+        scan_fn, cell_cfg, mount_cfg = scan_lidar, lc.cell_size_m, lc.mount
+    else:
+        from renderers.radar import RadarModel, scan_radar
+
+        rc = config.sensors.radar
+        model = RadarModel(rows=rc.beams, cols=rc.beams, beamwidth_deg=rc.beamwidth_deg,
+                           subrays=rc.subrays, noise_m=rc.noise_m,
+                           range_mode=rc.range_mode.replace("-", "_"))
+        scan_fn, cell_cfg, mount_cfg = scan_radar, rc.cell_size_m, rc.mount
+    mount = make_mount(mount_cfg)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says it
+        scan = scan_fn(ts, sc_pose, model, seed=seed, mount=mount)
+    write_scan(sdir / f"{name}.exr", scan)
+    fov_x, _ = model.field_of_view_deg
+    spacing_m = (2 * config.spacecraft.altitude_m * math.tan(math.radians(fov_x) / 2)
+                 / model.cols)
+    cell = cell_cfg or max(terrain.grid.cell_size_m, CELLS_PER_BEAM_SPACING * spacing_m)
+    if scan.coverage > 0:
+        emap = elevation_from_scan(scan, cell_size_m=cell)
+    else:
+        emap = elevation_from_scan(scan, grid=terrain.grid.with_cell_size(cell))
+    write_geotiff(sdir / f"{name}_elevation.tif", emap)
+    note = "no return in the range window" if emap.unknown.all() else None
+    if note is None:
+        try:
+            hz = active_sensor_hazard(emap.elevation_m, emap.unknown, emap.grid, lander,
+                                      sensor=name, keep_strengths=False)
+        except InputError as exc:
+            if exc.field != "window_m":
+                raise
+            note = f"saw less ground than one plane-fit window ({exc.message})"
+    if note is not None:  # the sensor knows nothing here: an all-UNKNOWN map, said so
+        hz = HazardMap(np.zeros(emap.grid.shape, np.float32), np.ones(emap.grid.shape, bool),
+                       emap.grid, sensor=name, metadata={"note": note})
+    hz = type(hz)(value=hz.value, unknown=hz.unknown, grid=hz.grid, sensor=name,
+                  layers={**hz.layers, "elevation_m": np.where(emap.unknown, np.nan,
+                                                               emap.elevation_m)},
+                  metadata={**hz.metadata, "coverage": scan.coverage})
+    hz.write(sdir / f"{name}_hazard.exr")
+    intr = SensorIntrinsics(fov_x, model.rows, model.cols)
+    return SensorMapInput(name, hz, pose=sc_pose, intrinsics=intr, mount=mount,
+                          altitude_m=config.spacecraft.altitude_m,
+                          certainty_rules=rule_set_name(name, config.rules.certainty),
+                          context={"sun_elevation_deg": config.sun.elevation_deg})
+
+
+def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
+    """Share of the camera's valid pixels in each cell whose hit point is in shadow
+    (ground truth from the renderer; NaN where the camera saw nothing)."""
+    from hazard.elevation_map import grid_points
+
+    p = frame.position_world_m[frame.valid]
+    sh = frame.shadow[frame.valid].astype(np.float64)
+    m = grid_points(p[:, 0], p[:, 1], sh, grid, reducer="mean")
+    return np.where(m.unknown, np.nan, m.elevation_m)
+
+
+def run_sample(sample: Sample, sdir: Path) -> dict:
+    """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``."""
+    from fusion.pipeline import fuse_sensors
+    from fusion.resample import resample_map
+    from fusion.site import NoSiteError, select_site
+    from hazard.lander import LanderSpec
+    from hazard.maps import HazardMap
+    from hazard.truth import ground_truth
+    from renderers.scene import build_scene
+    from scenes.exr import write_exr
+    from studies.metrics import cell_metrics, footprint_truly_safe, shadow_misclassification
+
+    config = sample.config
+    sdir = Path(sdir)
+    seed = sample_seed(config.seed, sample.index)
+    terrain = make_terrain(config.terrain)
+    lander = LanderSpec(config.lander.footprint_m, config.lander.slope_limit_deg,
+                        config.lander.obstacle_limit_m)
+    sun = Sun(config.sun.elevation_deg, config.sun.azimuth_deg, config.sun.irradiance_w_m2,
+              config.sun.sky_fraction)
+    ts = build_scene(terrain, sun, Surface(albedo=config.sensors.camera.albedo))
+    sc_pose = spacecraft_pose(config, terrain, seed)
+
+    inputs, frame = [], None
+    for k, name in enumerate(config.suite):
+        if name == "camera":
+            inp, frame = _camera(config, ts, sc_pose, seed, sdir, lander)
+        else:
+            inp = _active(name, config, ts, sc_pose, seed + 1000 * (k + 1), sdir, lander,
+                          terrain)
+        inputs.append(inp)
+    fc = config.fusion
+    fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
+                         methods=fc.resample, cell_size_m=fc.cell_size_m)
+    fused.write(sdir / "fused.exr")
+    fused.to_png(sdir / "fused.png")
+
+    # --- ground truth: from the terrain itself, on the fused grid, for scoring only ------
+    truth = ground_truth(terrain, lander)
+    g = fused.grid
+    t_bin = resample_map(truth.binary, g, "nearest")
+    t_grad = resample_map(truth.graded, g, "nearest")
+    truth_known = ~t_bin.unknown
+    true_safe = truth_known & (t_bin.value > 127.5)
+    truth_ch = {"T": t_grad.value, "safe": true_safe.astype(np.float32),
+                "slope_deg": t_bin.layers.get("slope_deg", np.zeros(g.shape)),
+                "obstacle_m": t_bin.layers.get("obstacle_m", np.zeros(g.shape)),
+                "unknown": (~truth_known).astype(np.float32)}
+    shadow = None
+    if frame is not None:
+        shadow = _shadow_on_grid(frame, g)
+        truth_ch["shadow"] = shadow.astype(np.float32)
+    write_exr(sdir / "truth.exr", truth_ch, {"grid": g.to_dict(), "sensor": "truth",
+                                             "lander": lander.to_dict()})
+
+    # --- metrics --------------------------------------------------------------------------
+    metrics: dict = {}
+    maps: dict[str, HazardMap] = dict(zip(fused.sensors, fused.aligned, strict=True))
+    maps["fused"] = fused.hazard
+    betas = dict(zip(fused.sensors, fused.betas, strict=True))
+    for name, m in maps.items():
+        entry = cell_metrics(m.value, m.unknown, true_safe, t_grad.value, truth_known)
+        if name == "fused":
+            known = ~fused.unknown
+            entry["certainty"] = float(fused.certainty[known].mean()) if known.any() else 0.0
+        else:
+            known = ~m.unknown
+            entry["certainty"] = float(betas[name][known].mean()) if known.any() else 0.0
+        metrics[name] = entry
+    if shadow is not None:
+        in_shadow = np.nan_to_num(shadow, nan=0.0) >= 0.5
+        metrics["shadow"] = {
+            name: shadow_misclassification(maps[name].value, maps[name].unknown
+                                           | np.isnan(shadow), true_safe, in_shadow)
+            for name in ("camera", "fused")}
+    site = {"found": False, "x_m": None, "y_m": None, "hazard": None, "certainty": None,
+            "divert_m": None, "truly_safe": False, "reason": None}
+    try:
+        sel = select_site(fused.hazard, fused.certainty, config.site.target_x_m,
+                          config.site.target_y_m, footprint_m=lander.footprint_m,
+                          min_certainty=config.site.min_certainty,
+                          max_divert_m=config.site.max_divert_m)
+        site.update(found=True, x_m=sel.x_m, y_m=sel.y_m, hazard=sel.hazard,
+                    certainty=sel.certainty, divert_m=sel.divert_m,
+                    truly_safe=footprint_truly_safe(truth.safe, truth.grid, sel.x_m, sel.y_m,
+                                                    lander.footprint_m, ~truth.unknown))
+    except NoSiteError as exc:
+        site["reason"] = f"{exc.reason}: {exc.message}"
+    metrics["site"] = site
+    return {"seed": seed, "metrics": metrics}
+
+
+def check_sample_inputs(config: StudyConfig) -> None:
+    """Checks that need more than the schema (raised before anything runs)."""
+    if config.terrain.dem is not None and not Path(config.terrain.dem).is_file():
+        raise InputError("terrain.dem", f"file does not exist: {config.terrain.dem}")

@@ -1,0 +1,204 @@
+"""The study runner end to end: real Dask (LocalCluster and a scheduler + 2 workers started
+as processes), resumption after SIGKILL, determinism, refusal of a foreign --out folder."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from scenes.exr import read_exr
+from studies.cli import main
+
+TINY = """
+name = "tiny"
+seed = 7
+[terrain]
+kind = "default"
+size_cells = 64
+cell_size_m = 0.5
+[spacecraft]
+altitude_m = 60.0
+[sensors.camera]
+resolution_px = 48
+spp = 2
+fov_deg = 40.0
+[sensors.lidar]
+beams = 24
+subrays = 4
+[sensors.radar]
+beams = 4
+subrays = 64
+[sweep]
+"sun.elevation_deg" = [15.0, 45.0]
+"""
+
+
+def _write_study(tmp_path: Path, text: str = TINY, name: str = "study.toml") -> Path:
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def _hash_exr_pixels(folder: Path) -> str:
+    h = hashlib.sha256()
+    for f in sorted(folder.rglob("*.exr")):
+        channels, _ = read_exr(f)
+        for name in sorted(channels):
+            h.update(f"{f.relative_to(folder)}:{name}".encode())
+            h.update(np.ascontiguousarray(channels[name]).tobytes())
+    return h.hexdigest()
+
+
+def _metrics(folder: Path) -> list[dict]:
+    recs = []
+    for f in sorted((folder / "samples").glob("*/record.json")):
+        recs.append(json.loads(f.read_text())["metrics"])
+    return recs
+
+
+def test_run_local_cluster_and_determinism(tmp_path):
+    study = _write_study(tmp_path)
+    out1, out2 = tmp_path / "a", tmp_path / "b"
+    assert main(["run", str(study), "--out", str(out1), "--workers", "2", "--no-progress"]) == 0
+    assert main(["run", str(study), "--out", str(out2), "--workers", "1", "--no-progress"]) == 0
+    df = pd.read_csv(out1 / "manifest.csv")
+    assert len(df) == 2 and set(df["status"]) == {"done"}
+    assert (out1 / "DATASET.md").is_file()
+    for name in ("camera.exr", "lidar.exr", "radar.exr", "fused.exr", "truth.exr",
+                 "record.json"):
+        assert len(list(out1.glob(f"samples/*/{name}"))) == 2, name
+    # same config, same variant, single-threaded workers: identical pixels and metrics
+    assert _hash_exr_pixels(out1 / "samples") == _hash_exr_pixels(out2 / "samples")
+    assert _metrics(out1) == _metrics(out2)
+
+
+def test_rerun_skips_and_foreign_folder_refused(tmp_path, capsys):
+    study = _write_study(tmp_path)
+    out = tmp_path / "o"
+    assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("samples/*/*")}
+    assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    assert "2 already done" in capsys.readouterr().out
+    assert {p: p.stat().st_mtime_ns for p in out.glob("samples/*/*")} == stamps
+    other = _write_study(tmp_path, TINY.replace('name = "tiny"', 'name = "other"'), "o.toml")
+    assert main(["run", str(other), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "different study" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bad_study_writes_nothing(tmp_path, capsys):
+    bad = _write_study(tmp_path, TINY + '\n[lander]\nfootprint_m = -1\n', "bad.toml")
+    out = tmp_path / "never"
+    assert main(["run", str(bad), "--out", str(out), "--no-progress"]) == 2
+    assert "lander.footprint_m" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_sigkill_midway_then_resume(tmp_path):
+    text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
+                        '"sun.elevation_deg" = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]')
+    study = _write_study(tmp_path, text)
+    out = tmp_path / "k"
+    cmd = [sys.executable, "-m", "studies", "run", str(study), "--out", str(out),
+           "--workers", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(out.glob("samples/*/record.json"))) < 2:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)  # the runner and its Dask workers, mid-study
+    proc.wait()
+    finished = sorted(out.glob("samples/*/record.json"))
+    assert 2 <= len(finished) < 6
+    before = {p.parent.name: p.stat().st_mtime_ns for p in finished}
+    for f in out.rglob("*.exr"):  # every file left behind reads back
+        read_exr(f)
+    r = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert f"{len(before)} already done" in r.stdout
+    after = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("samples/*/record.json")}
+    assert len(after) == 6
+    assert all(after[k] == v for k, v in before.items())  # nothing recomputed
+    assert len(pd.read_csv(out / "manifest.csv")) == 6
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    bindir = Path(sys.executable).parent
+    procs = [subprocess.Popen([str(bindir / "dask"), "scheduler", "--host", "127.0.0.1",
+                               "--port", str(port), "--no-dashboard"], env=_env(),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    time.sleep(2.0)
+    for i in range(2):
+        procs.append(subprocess.Popen(
+            [str(bindir / "dask"), "worker", addr, "--nthreads", "1", "--nworkers", "1",
+             "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp_path / f"w{i}")],
+            env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    from distributed import Client
+
+    with Client(addr, timeout="30s") as c:
+        c.wait_for_workers(2, timeout=60)
+    yield addr
+    for p in reversed(procs):
+        p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+def test_run_on_external_scheduler(tmp_path, dask_cluster):
+    study = _write_study(tmp_path)
+    out = tmp_path / "ext"
+    assert main(["run", str(study), "--out", str(out), "--scheduler", dask_cluster,
+                 "--no-progress"]) == 0
+    recs = [json.loads(p.read_text()) for p in out.glob("samples/*/record.json")]
+    assert len(recs) == 2
+
+
+def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path):
+    from scenes.dem import save_geotiff
+    from scenes.procedural import generate
+
+    t = generate("flat", seed=1, size_cells=64, cell_size_m=0.5)
+    good = save_geotiff(tmp_path / "good.tif", t.elevation_m, t.grid)
+    broken = tmp_path / "broken.tif"
+    broken.write_bytes(b"not a GeoTIFF at all")
+    text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
+                        f'"terrain.dem" = ["{broken}", "{good}"]')
+    study = _write_study(tmp_path, text)
+    out = tmp_path / "f"
+    assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 1
+    failed = list(out.glob("samples/*/failed.json"))
+    done = list(out.glob("samples/*/record.json"))
+    assert len(failed) == 1 and len(done) == 1
+    err = json.loads(failed[0].read_text())
+    assert "broken.tif" in err["error"] and "Traceback" in err["traceback"]
+    df = pd.read_csv(out / "manifest.csv")
+    assert sorted(df["status"]) == ["done", "failed"]
