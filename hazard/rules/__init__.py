@@ -1,0 +1,1 @@
+"""Rule-base data files (TOML) shipped with landsight; see :mod:`hazard.rulebases`."""

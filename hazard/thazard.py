@@ -1,0 +1,169 @@
+"""T-hazard maps of one sensor (Howard & Seraji 2004, sections II-B and II-C).
+
+* :func:`active_sensor_hazard` - lidar/radar: elevation map -> local plane fit
+  (:mod:`hazard.terrain_features`) -> slope and roughness -> Table I rule base.
+* :func:`camera_hazard` - camera: image -> intensity standard deviation V (eq. 1,
+  :mod:`hazard.image_roughness`) -> camera rule base.
+
+Each returns a :class:`hazard.maps.HazardMap` (0..255, 255 safe) with the UNKNOWN
+mask (input UNKNOWN, windows with too few valid cells, or no rule fired), the
+inputs as layers, and every rule's firing strength as a layer ``rule:<name>``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hazard.fuzzy.rules import DEFAULT_CHUNK_CELLS, RuleBase
+from hazard.image_roughness import intensity_std
+from hazard.lander import LanderSpec
+from hazard.maps import HazardMap
+from hazard.rulebases import load_rule_base
+from hazard.terrain_features import terrain_features, window_cells
+from scenes.errors import InputError
+from scenes.grid import GeoGrid
+
+#: Project default: the camera's intensity scale is this percentile of the valid pixels
+#: (a robust white level), so the camera sets read V as a fraction of scene brightness.
+INTENSITY_SCALE_PERCENTILE = 99.5
+
+
+def _rule_base(rule_base, default: str, lander: LanderSpec, needs: tuple[str, ...],
+               **params) -> RuleBase:
+    if rule_base is None or isinstance(rule_base, str | Path):
+        rb = load_rule_base(rule_base or default, lander=lander, **params)
+    elif isinstance(rule_base, RuleBase):
+        rb = rule_base
+    else:
+        raise InputError("rule_base", f"must be a RuleBase, a name or a path, got {rule_base!r}")
+    missing = [n for n in needs if n not in rb.input_names]
+    extra = [n for n in rb.input_names if n not in needs]
+    if missing or extra:
+        raise InputError("rule_base", f"inputs must be {list(needs)}, got {rb.input_names}")
+    return rb
+
+
+def _hazard_map(inf, grid, sensor, layers, metadata) -> HazardMap:
+    for name, s in inf.strengths.items():
+        layers[f"rule:{name}"] = s
+    metadata = dict(metadata, n_no_rule_fired=inf.n_no_rule_fired,
+                    n_input_unknown=inf.n_input_unknown)
+    return HazardMap(value=inf.output.astype(np.float32), unknown=inf.unknown, grid=grid,
+                     sensor=sensor, layers=layers, metadata=metadata)
+
+
+def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, grid: GeoGrid,
+                         lander: LanderSpec | None = None,
+                         rule_base: RuleBase | str | Path | None = None,
+                         window_m: float | None = None, roughness: str = "max",
+                         sensor: str = "lidar", keep_strengths: bool = True,
+                         chunk_cells: int = DEFAULT_CHUNK_CELLS) -> HazardMap:
+    """Lidar/radar T-hazard map from an elevation map (paper II-B, Table I).
+
+    Parameters
+    ----------
+    elevation_m : ndarray (rows, cols)
+        Elevation (m) on ``grid``; NaN = UNKNOWN.
+    unknown : ndarray of bool or None
+        UNKNOWN cells of the elevation map.
+    grid : GeoGrid
+        Grid of the elevation map.
+    lander : LanderSpec, optional
+        Tolerances for the default set breakpoints and window (default ``LanderSpec()``).
+    rule_base : RuleBase, name or path, optional
+        Inputs ``slope_deg`` and ``roughness_m``; default the shipped ``table1`` scaled
+        by ``lander``.
+    window_m : float, optional
+        Plane-fit window (m); default the lander footprint (project default).
+    roughness : {"max", "rms", "max_exact"}
+        See :func:`hazard.terrain_features.terrain_features`.
+    sensor : str
+        Recorded in the map (``"lidar"``, ``"radar"``...).
+    keep_strengths : bool
+        Keep each rule's firing strength as a layer ``rule:<name>``.
+
+    Returns
+    -------
+    HazardMap
+        Layers ``slope_deg``, ``roughness_m`` (float32) and the rule strengths.
+    """
+    lander = lander or LanderSpec()
+    z = np.asarray(elevation_m)
+    grid.check_array(z, "elevation_m")
+    rb = _rule_base(rule_base, "table1", lander, ("slope_deg", "roughness_m"))
+    window_m = lander.footprint_m if window_m is None else window_m
+    f = terrain_features(z, grid.cell_size_m, window_m=window_m, unknown=unknown,
+                         roughness=roughness)
+    inf = rb.infer({"slope_deg": f.slope_deg, "roughness_m": f.roughness_m}, unknown=f.unknown,
+                   chunk_cells=chunk_cells, keep_strengths=keep_strengths)
+    layers = {"slope_deg": f.slope_deg.astype(np.float32),
+              "roughness_m": f.roughness_m.astype(np.float32)}
+    meta = {"rule_base": rb.name, "lander": lander.to_dict(), "window_cells": f.window_cells,
+            "window_m": f.window_cells * grid.cell_size_m, "roughness": roughness}
+    return _hazard_map(inf, grid, sensor, layers, meta)
+
+
+def default_intensity_scale(intensity: np.ndarray, unknown: np.ndarray | None = None) -> float:
+    """Robust white level: the :data:`INTENSITY_SCALE_PERCENTILE` of the valid pixels."""
+    img = np.asarray(intensity, dtype=np.float64)
+    valid = np.isfinite(img) if unknown is None else np.isfinite(img) & ~np.asarray(unknown)
+    if not valid.any():
+        raise InputError("intensity", "has no valid pixel (all UNKNOWN or NaN)")
+    scale = float(np.percentile(img[valid], INTENSITY_SCALE_PERCENTILE))
+    if not scale > 0:
+        raise InputError("intensity", "image is black (white level <= 0); give intensity_scale")
+    return scale
+
+
+def camera_hazard(intensity: np.ndarray, grid: GeoGrid, unknown: np.ndarray | None = None,
+                  window_px: int | tuple[int, int] | None = None, window_m: float | None = None,
+                  rule_base: RuleBase | str | Path | None = None,
+                  lander: LanderSpec | None = None, intensity_scale: float | None = None,
+                  sensor: str = "camera", keep_strengths: bool = True,
+                  chunk_cells: int = DEFAULT_CHUNK_CELLS) -> HazardMap:
+    """Camera T-hazard map from an image on a ground grid (paper II-C, eq. 1).
+
+    Parameters
+    ----------
+    intensity : ndarray (rows, cols)
+        Gray image, one pixel per cell of ``grid`` (NaN = UNKNOWN).
+    grid : GeoGrid
+        Ground grid of the pixels.
+    unknown : ndarray of bool, optional
+        UNKNOWN pixels.
+    window_px : int or (N, M), optional
+        Eq. 1 window in pixels (odd); else ``window_m`` converted with the grid's cell
+        size; default the lander footprint (project default).
+    rule_base : RuleBase, name or path, optional
+        Input ``intensity_std``; default the shipped ``camera`` rules, whose sets are in
+        units of ``intensity_scale``.
+    lander : LanderSpec, optional
+        For the default window.
+    intensity_scale : float, optional
+        Intensity that the camera sets are relative to; default
+        :func:`default_intensity_scale` (robust white level of this image).
+
+    Returns
+    -------
+    HazardMap
+        Layer ``intensity_std`` (float32, the image's units) and the rule strengths.
+    """
+    lander = lander or LanderSpec()
+    img = np.asarray(intensity, dtype=np.float64)
+    grid.check_array(img, "intensity")
+    if window_px is None:
+        n = window_cells(lander.footprint_m if window_m is None else window_m, grid.cell_size_m)
+        window_px = (n, n)
+    if intensity_scale is None:
+        intensity_scale = default_intensity_scale(img, unknown)
+    rb = _rule_base(rule_base, "camera", lander, ("intensity_std",),
+                    intensity_scale=intensity_scale)
+    v, unk = intensity_std(img, window_px, unknown)
+    inf = rb.infer({"intensity_std": v}, unknown=unk, chunk_cells=chunk_cells,
+                   keep_strengths=keep_strengths)
+    layers = {"intensity_std": v.astype(np.float32)}
+    wp = (window_px, window_px) if np.isscalar(window_px) else tuple(int(w) for w in window_px)
+    meta = {"rule_base": rb.name, "window_px": list(wp), "intensity_scale": intensity_scale}
+    return _hazard_map(inf, grid, sensor, layers, meta)

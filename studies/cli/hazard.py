@@ -1,0 +1,185 @@
+"""``landsight hazard``: T-hazard maps of a DEM (and optionally an image of it).
+
+Howard & Seraji 2004, sections II-B and II-C: the DEM gives the lidar/radar
+T-hazard (local plane fit -> slope and roughness -> Table I); an image gives the
+camera T-hazard (intensity standard deviation, eq. 1 -> camera rules).
+
+``--image`` is a GeoTIFF with its own transform (same world frame as the DEM), or a
+plain image (PNG/PGM/TIFF without georeferencing) taken to span the DEM's extent;
+colour images are converted to gray, and a zero alpha channel is UNKNOWN. The camera
+map is computed on the image's own pixels and resampled onto the DEM grid (area mean
+where the image is finer, nearest cell otherwise).
+
+Output: ``OUT/hazard.exr`` with channels exactly ``T``, ``slope_deg``, ``roughness_m``,
+``unknown`` (1 = UNKNOWN) and, with an image, ``T_camera`` and ``intensity_std`` (NaN
+where the camera map is UNKNOWN); the grid (origin, cell size, shape) and the run's
+parameters in the header. ``OUT/hazard.png`` is T in the paper's gray scale (255 light
+= safe, UNKNOWN dim red), plus ``OUT/hazard_camera.png`` with an image. The last line
+of stdout is one JSON summary. Bad input exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError, require_range
+
+PLAIN_IMAGE_SUFFIXES = (".png", ".pgm", ".ppm", ".pnm", ".jpg", ".jpeg", ".bmp")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("hazard", help="T-hazard maps of a DEM (and an image)",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--dem", required=True, metavar="PATH", help="elevation raster (GeoTIFF...)")
+    p.add_argument("--image", default=None, metavar="PATH",
+                   help="camera image: GeoTIFF, or PNG/PGM/TIFF spanning the DEM extent")
+    p.add_argument("--lander-footprint", default=4.0, metavar="M",
+                   help="lander footprint diameter, metres > 0 (default 4); also the window")
+    p.add_argument("--slope-limit", default=15.0, metavar="DEG",
+                   help="lander slope limit, degrees in (0, 90) (default 15)")
+    p.add_argument("--obstacle-limit", default=0.5, metavar="M",
+                   help="lander obstacle height limit, metres > 0 (default 0.5)")
+    p.add_argument("--window", default=None, metavar="M",
+                   help="plane-fit and eq. 1 window, metres > 0 (default: the footprint)")
+    p.add_argument("--roughness", default="max", choices=("max", "rms", "max_exact"),
+                   help="roughness: largest residual (O(N), default), RMS, or exact largest")
+    p.add_argument("--rules", default=None, metavar="PATH",
+                   help="slope x roughness rule base TOML (default: shipped table1)")
+    p.add_argument("--camera-rules", default=None, metavar="PATH",
+                   help="camera rule base TOML (default: shipped camera rules)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.set_defaults(func=run)
+
+
+def _lander(args):
+    from hazard.lander import LanderSpec
+
+    fp = require_range("--lander-footprint", args.lander_footprint, 0.0, 1e4,
+                       low_inclusive=False)
+    sl = require_range("--slope-limit", args.slope_limit, 0.0, 90.0, low_inclusive=False,
+                       high_inclusive=False)
+    ob = require_range("--obstacle-limit", args.obstacle_limit, 0.0, 1e3, low_inclusive=False)
+    return LanderSpec(footprint_m=fp, slope_limit_deg=sl, obstacle_limit_m=ob)
+
+
+def _to_gray(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bands-last image -> (gray float64, UNKNOWN mask from alpha / non-finite)."""
+    a = np.asarray(data)
+    unknown = np.zeros(a.shape[:2], bool)
+    if a.ndim == 3:
+        if a.shape[2] in (2, 4):
+            unknown |= a[:, :, -1] == 0
+            a = a[:, :, :-1]
+        a = a.astype(np.float64)
+        # ITU-R BT.601 luma of RGB (bands in file order R, G, B); one band stays as it is
+        a = a[:, :, 0] if a.shape[2] == 1 else a[:, :, :3] @ np.array([0.299, 0.587, 0.114])
+    elif a.ndim != 2:
+        raise InputError("--image", f"must be a 2-D image or bands-last, got shape {a.shape}")
+    a = a.astype(np.float64)
+    return a, unknown | ~np.isfinite(a)
+
+
+def read_image(path: Path, dem_grid):
+    """The image as ``(gray, unknown, grid)``: its own GeoTIFF grid, or the DEM's extent."""
+    from scenes.grid import GeoGrid
+
+    if not path.is_file():
+        raise InputError("--image", f"{path} does not exist")
+    grid = None
+    if path.suffix.lower() in PLAIN_IMAGE_SUFFIXES:
+        import cv2
+
+        data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if data is None:
+            raise InputError("--image", f"{path} is not a readable image")
+        if data.ndim == 3:  # OpenCV reads BGR(A): reorder to RGB(A)
+            data = data[:, :, [2, 1, 0, 3][:data.shape[2]]] if data.shape[2] >= 3 else data
+    else:
+        import rasterio
+        from rasterio.errors import RasterioIOError
+
+        try:
+            with rasterio.open(path) as ds:
+                data = np.moveaxis(ds.read(), 0, -1)
+                if data.shape[2] == 1:
+                    data = data[:, :, 0]
+                georef = ds.crs is not None or not ds.transform.is_identity
+                if georef:
+                    grid = GeoGrid.from_affine(ds.transform, ds.height, ds.width)
+                nodata = ds.nodata
+        except RasterioIOError as exc:
+            raise InputError("--image", f"{path} is not a readable raster ({exc})") from None
+        if nodata is not None and data.ndim == 2:
+            data = np.where(data == nodata, np.nan, data.astype(np.float64))
+    gray, unknown = _to_gray(data)
+    if grid is None:
+        rows, cols = gray.shape
+        cx, cy = dem_grid.width_m / cols, dem_grid.height_m / rows
+        if abs(cx - cy) > 0.01 * max(cx, cy):
+            raise InputError("--image", f"a plain image spanning the DEM must have its aspect "
+                                        f"ratio: pixels would be {cx:g} x {cy:g} m")
+        grid = GeoGrid(dem_grid.origin_x_m, dem_grid.origin_y_m, 0.5 * (cx + cy), rows, cols)
+    return gray, unknown, grid
+
+
+def run(args) -> int:
+    from fusion.resample import resample_map
+    from hazard.maps import HazardMap
+    from hazard.rulebases import load_rule_base
+    from hazard.thazard import active_sensor_hazard, camera_hazard, default_intensity_scale
+    from scenes.dem import load_dem
+    from scenes.exr import write_exr
+
+    lander = _lander(args)
+    window = (None if args.window is None else
+              require_range("--window", args.window, 0.0, None, low_inclusive=False))
+    terrain = load_dem(args.dem)
+    grid = terrain.grid
+    rules = None
+    if args.rules is not None:
+        rules = load_rule_base(Path(args.rules), lander=lander)
+    lidar = active_sensor_hazard(terrain.elevation_m, terrain.nodata_mask, grid, lander=lander,
+                                 rule_base=rules, window_m=window, roughness=args.roughness,
+                                 sensor="dem")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    channels = {"T": lidar.value, "slope_deg": lidar.layers["slope_deg"],
+                "roughness_m": lidar.layers["roughness_m"],
+                "unknown": lidar.unknown.astype(np.float32)}
+    meta = {"grid": grid.to_dict(), "sensor": "dem", "value_channel": "T",
+            "metadata": dict(lidar.metadata, dem=str(args.dem))}
+    summary = {"exr": str(out / "hazard.exr"), "png": str(out / "hazard.png"),
+               "rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size_m,
+               "coverage": lidar.coverage, "n_no_rule_fired": lidar.metadata["n_no_rule_fired"],
+               "mean_T": float(lidar.value[lidar.known].mean()) if lidar.known.any() else None}
+    if args.image is not None:
+        gray, unk, img_grid = read_image(Path(args.image), grid)
+        scale = default_intensity_scale(gray, unk)
+        cam_rules = (load_rule_base(Path(args.camera_rules), lander=lander, intensity_scale=scale)
+                     if args.camera_rules else None)
+        cam = camera_hazard(gray, img_grid, unknown=unk, window_m=window or lander.footprint_m,
+                            rule_base=cam_rules, lander=lander, intensity_scale=scale,
+                            keep_strengths=False)
+        method = "area" if img_grid.cell_size_m < grid.cell_size_m else "nearest"
+        on_dem = resample_map(cam, grid, method=method, layers=["intensity_std"])
+        t_cam = np.where(on_dem.unknown, np.nan, on_dem.value).astype(np.float32)
+        std = np.where(on_dem.unknown, np.nan, on_dem.layers["intensity_std"]).astype(np.float32)
+        channels["T_camera"] = t_cam
+        channels["intensity_std"] = std
+        meta["camera"] = dict(cam.metadata, image=str(args.image), image_grid=img_grid.to_dict(),
+                              resample=method)
+        HazardMap(value=on_dem.value, unknown=on_dem.unknown, grid=grid,
+                  sensor="camera").to_png(out / "hazard_camera.png")
+        summary["camera_coverage"] = on_dem.coverage
+        summary["png_camera"] = str(out / "hazard_camera.png")
+    write_exr(out / "hazard.exr", channels, meta)
+    lidar.to_png(out / "hazard.png")
+    print(f"landsight hazard: {grid.rows} x {grid.cols} cells of {grid.cell_size_m:g} m, "
+          f"coverage {lidar.coverage:.1%} -> {out / 'hazard.exr'}")
+    print(json.dumps(summary))
+    return 0

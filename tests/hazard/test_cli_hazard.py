@@ -1,0 +1,118 @@
+"""``landsight hazard`` end to end on synthetic and real DEMs."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from scenes.dem import save_geotiff
+from scenes.exr import read_exr
+from scenes.grid import GeoGrid
+from studies.cli import main
+
+SAFE_ONLY = 680.0 / 3.0
+UNSAFE_ONLY = 85.0 / 3.0
+
+
+def _dem(tmp_path, slope_deg=3.0, grid=None, name="dem.tif"):
+    grid = grid or GeoGrid(1000.0, 2000.0, 0.5, 40, 48)
+    x, y = grid.meshgrid()
+    z = 10.0 + np.tan(np.radians(slope_deg)) * (x - 1000.0)
+    return save_geotiff(tmp_path / name, z, grid), grid
+
+
+def test_dem_only_channels_header_and_values(tmp_path, capsys):
+    dem, grid = _dem(tmp_path)
+    out = tmp_path / "out"
+    assert main(["hazard", "--dem", str(dem), "--out", str(out)]) == 0
+    ch, meta = read_exr(out / "hazard.exr")
+    assert sorted(ch) == ["T", "roughness_m", "slope_deg", "unknown"]
+    assert meta["grid"] == grid.to_dict()
+    np.testing.assert_allclose(ch["slope_deg"], 3.0, atol=1e-3)
+    np.testing.assert_allclose(ch["T"], SAFE_ONLY, atol=1e-3)
+    assert not ch["unknown"].any()
+    png = cv2.imread(str(out / "hazard.png"))
+    assert png.shape[:2] == grid.shape and int(png[5, 5, 0]) == int(SAFE_ONLY)
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["coverage"] == 1.0 and summary["n_no_rule_fired"] == 0
+
+
+def test_lander_options_change_the_limits(tmp_path):
+    dem, _ = _dem(tmp_path, slope_deg=12.0)
+    out = tmp_path / "o"
+    assert main(["hazard", "--dem", str(dem), "--slope-limit", "10", "--out", str(out)]) == 0
+    ch, meta = read_exr(out / "hazard.exr")
+    np.testing.assert_allclose(ch["T"], UNSAFE_ONLY, atol=1e-3)  # 12 deg > 10 deg: STEEP
+    assert meta["metadata"]["lander"]["slope_limit_deg"] == 10.0
+
+
+def test_plain_image_and_geotiff_image(tmp_path):
+    dem, grid = _dem(tmp_path)
+    board = (np.indices((80, 96)).sum(axis=0) % 2 * 200).astype(np.uint8)  # 0.25 m pixels
+    cv2.imwrite(str(tmp_path / "img.png"), board)
+    out = tmp_path / "p"
+    assert main(["hazard", "--dem", str(dem), "--image", str(tmp_path / "img.png"),
+                 "--out", str(out)]) == 0
+    ch, meta = read_exr(out / "hazard.exr")
+    assert sorted(ch) == ["T", "T_camera", "intensity_std", "roughness_m", "slope_deg", "unknown"]
+    # a full-contrast checkerboard: V = 100 ~ half the white level -> ROCKY -> UNSAFE
+    inner = (slice(4, -4), slice(4, -4))
+    np.testing.assert_allclose(ch["T_camera"][inner], UNSAFE_ONLY, atol=1e-3)
+    np.testing.assert_allclose(ch["intensity_std"][inner], 100.0, atol=1.0)
+    assert meta["camera"]["image_grid"]["cell_size_m"] == 0.25
+    # a GeoTIFF image with its own transform covering only the west half of the DEM
+    half = GeoGrid(1000.0, 2000.0, 0.5, 40, 24)
+    save_geotiff(tmp_path / "img.tif", np.full(half.shape, 0.3), half)
+    out2 = tmp_path / "g"
+    assert main(["hazard", "--dem", str(dem), "--image", str(tmp_path / "img.tif"),
+                 "--out", str(out2)]) == 0
+    ch2, _ = read_exr(out2 / "hazard.exr")
+    np.testing.assert_allclose(ch2["T_camera"][:, :24], SAFE_ONLY, atol=1e-3)
+    assert np.isnan(ch2["T_camera"][:, 24:]).all()  # outside the image: camera UNKNOWN
+    assert (ch2["unknown"] == 0).all()
+
+
+def test_real_dem(real_data, tmp_path):
+    out = tmp_path / "r"
+    assert main(["hazard", "--dem", str(real_data / "moon_shoemaker_5m" / "dem.tif"),
+                 "--lander-footprint", "15", "--out", str(out)]) == 0
+    ch, meta = read_exr(out / "hazard.exr")
+    assert ch["T"].shape == (256, 256) and meta["grid"]["cell_size_m"] == pytest.approx(5.0)
+    assert 0 < np.median(ch["slope_deg"]) < 15  # a gentle cratered plain
+
+
+def test_bad_inputs_exit_2(tmp_path, capsys):
+    grid = GeoGrid(0.0, 20.0, 1.0, 20, 20)
+    save_geotiff(tmp_path / "nan.tif", np.full(grid.shape, np.nan), grid)
+    dem, _ = _dem(tmp_path)
+    gap = tmp_path / "gap.toml"
+    gap.write_text("""
+[inputs.slope_deg]
+range = [0, 90]
+sets.FLAT = { type = "left_shoulder", points = [5, 10] }
+sets.STEEP = { type = "right_shoulder", points = [20, 30] }
+[inputs.roughness_m]
+range = [0, 10]
+sets.SMOOTH = { type = "left_shoulder", points = [0.2, 0.4] }
+sets.ROCKY = { type = "right_shoulder", points = [0.3, 0.5] }
+[output]
+range = [0, 255]
+sets.UNSAFE = { type = "triangle", points = [0, 0, 255] }
+sets.SAFE = { type = "triangle", points = [0, 255, 255] }
+[[rules]]
+if = { slope_deg = "FLAT" }
+then = "SAFE"
+""")
+    cases = [
+        (["--dem", str(tmp_path / "nan.tif")], "no valid"),
+        (["--dem", str(dem), "--window", "100"], "larger than the map"),
+        (["--dem", str(dem), "--lander-footprint", "-1"], "--lander-footprint"),
+        (["--dem", str(dem), "--rules", str(gap)], "do not cover"),
+        (["--dem", str(tmp_path / "missing.tif")], "missing.tif"),
+    ]
+    for extra, msg in cases:
+        assert main(["hazard", *extra, "--out", str(tmp_path / "x")]) == 2
+        assert msg in capsys.readouterr().err
