@@ -38,10 +38,11 @@ def _rule_base(rule_base, default: str, lander: LanderSpec, needs: tuple[str, ..
         rb = rule_base
     else:
         raise InputError("rule_base", f"must be a RuleBase, a name or a path, got {rule_base!r}")
-    missing = [n for n in needs if n not in rb.input_names]
+    # a rule base may use a subset of the characteristics (e.g. slope alone for a radar)
     extra = [n for n in rb.input_names if n not in needs]
-    if missing or extra:
-        raise InputError("rule_base", f"inputs must be {list(needs)}, got {rb.input_names}")
+    if extra or not rb.input_names:
+        raise InputError("rule_base", f"inputs must be among {list(needs)}, got "
+                                      f"{rb.input_names}")
     return rb
 
 

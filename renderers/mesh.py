@@ -85,9 +85,22 @@ def mesh_arrays(terrain: Terrain, frame: MeshFrame | None = None) -> tuple[np.nd
 
 
 def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
-                 name: str = "terrain"):
-    """A ``mitsuba.Mesh`` of the terrain (variant must be set; see :mod:`renderers.backend`)."""
+                 name: str = "terrain", vertex_albedo: np.ndarray | None = None):
+    """A ``mitsuba.Mesh`` of the terrain (variant must be set; see :mod:`renderers.backend`).
+
+    Parameters
+    ----------
+    terrain : Terrain
+    frame : MeshFrame, optional
+        Scene frame; default :meth:`MeshFrame.for_terrain`.
+    bsdf : mitsuba.BSDF, optional
+    name : str
+    vertex_albedo : ndarray, shape (rows, cols), optional
+        Per-cell albedo in [0, 1], attached as the RGB vertex attribute
+        :data:`renderers.reflectance.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
+    """
     from renderers.backend import mitsuba
+    from renderers.reflectance import ALBEDO_ATTRIBUTE
 
     mi = mitsuba()
     verts, faces = mesh_arrays(terrain, frame)
@@ -96,9 +109,13 @@ def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
         props["bsdf"] = bsdf
     mesh = mi.Mesh(name, verts.shape[0], faces.shape[0], props=props, has_vertex_normals=False)
     params = mi.traverse(mesh)
-    params["vertex_positions"] = mi.Float(verts.ravel())
-    params["faces"] = mi.UInt32(faces.ravel())
+    # the parameter's own array type: mi.Float in JIT variants, ArrayXf in scalar ones
+    params["vertex_positions"] = type(params["vertex_positions"])(verts.ravel())
+    params["faces"] = type(params["faces"])(faces.ravel())
     params.update()
+    if vertex_albedo is not None:
+        a = terrain.grid.check_array(np.asarray(vertex_albedo, dtype=np.float32), "albedo_map")
+        mesh.add_attribute(ALBEDO_ATTRIBUTE, 3, np.repeat(a.ravel(), 3))
     return mesh
 
 

@@ -6,7 +6,12 @@ World and scene frames are as in :mod:`scenes.grid` and :mod:`renderers.mesh`
 with ``irradiance`` = the sun's irradiance in W/m^2 (so a horizontal Lambertian plane of
 albedo ``a`` has radiance ``a E sin(el) / pi``). The sky term is a ``constant``
 environment of radiance ``sky_fraction E / pi`` (irradiance ``sky_fraction E`` on an
-unobstructed horizontal plane).
+unobstructed horizontal plane). The surface BSDF is chosen by name through
+:mod:`renderers.reflectance`; an albedo map rides on the mesh as a vertex attribute.
+
+Rays for ground truth (camera pixels, lidar beams, shadow rays) are traced with
+:meth:`TerrainScene.ray_intersect` and :meth:`TerrainScene.ray_test`, which take and
+return world-frame numpy arrays and do the scene-frame shift in float64.
 """
 
 from __future__ import annotations
@@ -15,8 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from renderers.backend import mitsuba
+from renderers.backend import is_jit_variant, mitsuba
 from renderers.mesh import MeshFrame, terrain_mesh
+from renderers.reflectance import bsdf_dict as reflectance_bsdf_dict
 from scenes.errors import InputError
 from scenes.sun import Sun
 from scenes.surface import Surface
@@ -24,11 +30,11 @@ from scenes.terrain import Terrain
 
 
 def bsdf_dict(surface: Surface) -> dict:
-    """The Mitsuba BSDF description for a :class:`Surface` (chosen by name)."""
-    if surface.reflectance == "lambert":
-        return {"type": "diffuse", "reflectance": {"type": "rgb", "value": float(surface.albedo)}}
-    raise InputError("reflectance", f"model {surface.reflectance!r} is not available yet; "
-                                    "use 'lambert'")
+    """The Mitsuba BSDF description for a :class:`Surface` (chosen by name).
+
+    Kept for callers of the first skeleton; see :func:`renderers.reflectance.bsdf_dict`.
+    """
+    return reflectance_bsdf_dict(surface)
 
 
 def sun_emitter_dict(sun: Sun) -> dict:
@@ -74,6 +80,11 @@ class TerrainScene:
         irr = next((k for k in params.keys() if "sun" in k and "irradiance" in k), None)
         if irr is not None:
             params[irr] = type(params[irr])(float(sun.irradiance_w_m2))
+        sky = next((k for k in params.keys() if k.startswith("sky.") and "radiance" in k), None)
+        if sky is not None:
+            params[sky] = type(params[sky])(float(sun.sky_fraction * sun.irradiance_w_m2 / np.pi))
+        elif sun.sky_fraction > 0:
+            raise InputError("sky_fraction", "scene was built without a sky; rebuild with one")
         params.update()
         self.sun = sun
 
@@ -93,15 +104,88 @@ class TerrainScene:
         mi = mitsuba()
         o = self.frame.to_scene(origins_world)
         d = np.asarray(directions, dtype=np.float64)
-        ray = mi.Ray3f(mi.Point3f(*(o[:, i].astype(np.float32) for i in range(3))),
-                       mi.Vector3f(*(d[:, i].astype(np.float32) for i in range(3))))
-        si = self.scene.ray_intersect(ray)
-        hit = np.asarray(si.is_valid(), dtype=bool)
-        t = np.asarray(si.t, dtype=np.float64)
+        if o.shape[0] == 0:
+            return (np.zeros(0, bool), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3), np.float32))
+        if is_jit_variant():
+            import drjit as dr
+
+            si = self.scene.ray_intersect(_jit_rays(mi, o, d), ray_flags=mi.RayFlags.Minimal,
+                                          coherent=False)
+            valid = si.is_valid()
+            dr.eval(valid, si.t, si.n)  # one kernel; separate reads would re-trace the rays
+            hit = np.asarray(valid, dtype=bool)
+            t = np.asarray(si.t, dtype=np.float64)
+            n = np.asarray(si.n, dtype=np.float32).T.reshape(-1, 3)
+        else:  # scalar variants trace one ray per call
+            hit, t, n = _scalar_intersect(mi, self.scene, o, d)
         t = np.where(hit, t, np.inf)
         p = o + np.where(hit[:, None], t[:, None], 0.0) * d
-        n = np.stack([np.asarray(si.n[i]) for i in range(3)], axis=-1).astype(np.float32)
         return hit, t, self.frame.to_world(p), n
+
+    def ray_test(self, origins_world: np.ndarray, directions: np.ndarray,
+                 max_distance_m: float | None = None) -> np.ndarray:
+        """Occlusion test of world-frame rays (shadow rays): True where something is hit.
+
+        Parameters
+        ----------
+        origins_world : ndarray, shape (N, 3)
+            Ray origins, world frame, metres; offset them off the surface yourself.
+        directions : ndarray, shape (N, 3), unit vectors
+        max_distance_m : float, optional
+            Only hits closer than this count (default: unbounded, e.g. toward the sun).
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+        """
+        mi = mitsuba()
+        o = self.frame.to_scene(origins_world)
+        d = np.asarray(directions, dtype=np.float64)
+        if o.shape[0] == 0:
+            return np.zeros(0, bool)
+        if not is_jit_variant():
+            return _scalar_test(mi, self.scene, o, d, max_distance_m)
+        ray = _jit_rays(mi, o, d)
+        if max_distance_m is not None:
+            ray.maxt = float(max_distance_m)
+        return np.asarray(self.scene.ray_test(ray), dtype=bool)
+
+
+def _jit_rays(mi, o: np.ndarray, d: np.ndarray):
+    """A wide ``Ray3f`` from (N, 3) scene-frame origins and directions."""
+    o32 = np.ascontiguousarray(o.T, dtype=np.float32)
+    d32 = np.ascontiguousarray(d.T, dtype=np.float32)
+    return mi.Ray3f(mi.Point3f(o32[0], o32[1], o32[2]), mi.Vector3f(d32[0], d32[1], d32[2]))
+
+
+def _scalar_intersect(mi, scene, o: np.ndarray, d: np.ndarray):
+    """``ray_intersect`` of scalar variants: a loop (about 2 us per ray)."""
+    n_rays = o.shape[0]
+    hit = np.zeros(n_rays, bool)
+    t = np.full(n_rays, np.inf)
+    n = np.zeros((n_rays, 3), np.float32)
+    for i, (oi, di) in enumerate(zip(o.astype(np.float32).tolist(),
+                                     d.astype(np.float32).tolist(), strict=True)):
+        si = scene.ray_intersect(mi.Ray3f(mi.Point3f(*oi), mi.Vector3f(*di)),
+                                 ray_flags=mi.RayFlags.Minimal,
+                                          coherent=False)
+        if si.is_valid():
+            hit[i] = True
+            t[i] = si.t
+            n[i] = (si.n[0], si.n[1], si.n[2])
+    return hit, t, n
+
+
+def _scalar_test(mi, scene, o: np.ndarray, d: np.ndarray, max_distance_m: float | None):
+    """``ray_test`` of scalar variants: a loop."""
+    out = np.zeros(o.shape[0], bool)
+    for i, (oi, di) in enumerate(zip(o.astype(np.float32).tolist(),
+                                     d.astype(np.float32).tolist(), strict=True)):
+        ray = mi.Ray3f(mi.Point3f(*oi), mi.Vector3f(*di))
+        if max_distance_m is not None:
+            ray.maxt = float(max_distance_m)
+        out[i] = bool(scene.ray_test(ray))
+    return out
 
 
 def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | None = None,
@@ -119,12 +203,20 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
         Embree robust intersections (closes the ~7 ppm of rays that slip through
         shared triangle edges; about 25-30 % slower). On by default: range and
         ground truth must never miss.
+    frame : MeshFrame, optional
+        Scene frame; default :meth:`MeshFrame.for_terrain`.
+
+    Returns
+    -------
+    TerrainScene
     """
     mi = mitsuba()
     surface = surface or Surface()
     frame = frame or MeshFrame.for_terrain(terrain)
-    bsdf = mi.load_dict(bsdf_dict(surface))
-    mesh = terrain_mesh(terrain, frame, bsdf=bsdf)
+    if surface.albedo_map is not None:
+        terrain.grid.check_array(surface.albedo_map, "albedo_map")
+    bsdf = mi.load_dict(reflectance_bsdf_dict(surface))
+    mesh = terrain_mesh(terrain, frame, bsdf=bsdf, vertex_albedo=surface.albedo_map)
     desc = {"type": "scene", "terrain": mesh}
     if robust:
         desc["embree_use_robust_intersections"] = True

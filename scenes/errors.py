@@ -44,8 +44,8 @@ def require_range(
     """
     import math
 
-    lo_br = "[" if low_inclusive else "("
-    hi_br = "]" if high_inclusive else ")"
+    lo_br = "[" if low_inclusive and low is not None else "("
+    hi_br = "]" if high_inclusive and high is not None else ")"
     lo_txt = "-inf" if low is None else f"{low:g}"
     hi_txt = "inf" if high is None else f"{high:g}"
     interval = f"{lo_br}{lo_txt}, {hi_txt}{hi_br}"

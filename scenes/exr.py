@@ -68,6 +68,7 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
     os.close(fd)
     try:
         OpenEXR.File(header, out).write(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; products are for sharing
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -99,6 +100,15 @@ def read_exr(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
     if isinstance(raw, bytes):
         raw = raw.decode()
     return channels, json.loads(raw)
+
+
+def _read_umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()  # once, at import: os.umask is process-wide and racy in threads
 
 
 def _json_default(obj):

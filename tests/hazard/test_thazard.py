@@ -83,8 +83,24 @@ def test_camera_hazard_constant_and_checkerboard():
     np.testing.assert_allclose(rough.value[1:-1, 1:-1], UNSAFE_ONLY, atol=1e-4)
     np.testing.assert_allclose(rough.layers["intensity_std"][1:-1, 1:-1], np.sqrt(20) / 9,
                                atol=1e-6)
-    # V at 3 % of the scale: SMOOTH 0.5, ROUGH 0.5 (sets 2-4 %, 2-4-7 %)
+    # V at 8 % of the scale: SMOOTH 0.5, ROUGH 0.5 (sets 6-10 %, 6-10-15 %)
     v = 0.06 * np.sqrt(20) / 9
-    half = camera_hazard(0.06 * board, grid, window_px=3, intensity_scale=v / 0.03)
+    half = camera_hazard(0.06 * board, grid, window_px=3, intensity_scale=v / 0.08)
     expected = _two_set_centroid(0.5, (170, 255, 255), 0.5, (85, 170, 255))
     np.testing.assert_allclose(half.value[1:-1, 1:-1], expected, atol=1e-3)
+
+
+def test_slope_only_rule_base_ignores_roughness():
+    # a 5 deg plane (FLAT is full up to 5 deg for a 15 deg limit) with a 2 m spike: Table I
+    # calls the spike ROCKY -> UNSAFE, the slope-only (radar) rules see only the slope
+    grid = GeoGrid.centered(21, 21, 1.0)
+    xs, _ = grid.meshgrid()
+    z = np.tan(np.radians(4.0)) * xs
+    z[10, 10] += 2.0
+    table1 = active_sensor_hazard(z, None, grid, window_m=5.0)
+    slope_only = active_sensor_hazard(z, None, grid, window_m=5.0, rule_base="slope",
+                                      sensor="radar")
+    assert table1.value[10, 10] == pytest.approx(UNSAFE_ONLY, abs=1e-3)
+    far = slope_only.known & (table1.layers["slope_deg"] < 5.0)
+    assert far.sum() > 300
+    np.testing.assert_allclose(slope_only.value[far], SAFE_ONLY, atol=1e-3)
