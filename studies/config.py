@@ -124,9 +124,15 @@ class SensorsConfig(_Strict):
 
 
 class RulesConfig(_Strict):
-    """Rule sets by name (shipped TOML) or path."""
+    """Rule sets by name (shipped TOML in hazard/rules, fusion/rules) or path.
 
-    hazard: str = "table1"
+    ``radar = "slope"`` (slope column of Table I) is this project's default: the paper's
+    radar detects slope only (Table II), and a Table I roughness at cells of tens of
+    metres would call every cell ROCKY.
+    """
+
+    lidar: str = "table1"
+    radar: str = "slope"
     camera: str = "camera"
     certainty: Literal["paper", "sun-aware"] = "paper"
     fusion_form: Literal["literal", "general"] = "literal"
@@ -149,6 +155,42 @@ class SiteConfig(_Strict):
     target_y_m: float = 0.0
     min_certainty: Annotated[float, Field(ge=0, le=1)] = 0.0
     max_divert_m: Annotated[float, Field(gt=0)] | None = None
+
+
+class DescentConfig(_Strict):
+    """A descent: the spacecraft images the terrain at every step on its way down.
+
+    Altitude falls at ``descent_rate_m_s`` from ``start_altitude_m`` to
+    ``end_altitude_m`` in steps of ``time_step_s`` (the last step lands exactly on
+    ``end_altitude_m``); the spacecraft drifts laterally at ``drift_x_m_s, drift_y_m_s``
+    and, with ``retarget``, aims each step at the site selected in the previous one
+    (continuous retargeting). Attitude jitter is ``spacecraft.attitude_jitter_deg``,
+    drawn anew at every step.
+    """
+
+    start_altitude_m: Annotated[float, Field(gt=0, le=20000)] = 600.0
+    end_altitude_m: Annotated[float, Field(gt=0, le=20000)] = 60.0
+    descent_rate_m_s: Annotated[float, Field(gt=0, le=1000)] = 30.0
+    time_step_s: Annotated[float, Field(gt=0, le=600)] = 6.0
+    drift_x_m_s: Annotated[float, Field(ge=-100, le=100)] = 0.0
+    drift_y_m_s: Annotated[float, Field(ge=-100, le=100)] = 0.0
+    retarget: bool = True
+    save_steps: bool = False
+
+    @model_validator(mode="after")
+    def _order(self) -> DescentConfig:
+        if self.end_altitude_m >= self.start_altitude_m:
+            raise ValueError("end_altitude_m must be below start_altitude_m")
+        if len(self.altitudes_m()) > 200:
+            raise ValueError("more than 200 steps: raise descent_rate_m_s or time_step_s")
+        return self
+
+    def altitudes_m(self) -> list[float]:
+        """Altitude of every step, from the start down to the end altitude."""
+        drop = self.descent_rate_m_s * self.time_step_s
+        n = int(math.ceil((self.start_altitude_m - self.end_altitude_m) / drop - 1e-9))
+        alts = [self.start_altitude_m - k * drop for k in range(n)]
+        return alts + [self.end_altitude_m]
 
 
 class RangeSpec(_Strict):
@@ -189,6 +231,7 @@ class StudyConfig(_Strict):
     rules: RulesConfig = RulesConfig()
     fusion: FusionConfig = FusionConfig()
     site: SiteConfig = SiteConfig()
+    descent: DescentConfig | None = None
     sweep: dict[str, list[Any] | RangeSpec] = {}
 
     @field_validator("suite")

@@ -65,6 +65,11 @@ def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
     return Pose(sc.x_m, sc.y_m, ground_z + sc.altitude_m, att)
 
 
+def _rules_ref(name_or_path: str) -> str | Path:
+    """A shipped rule base name stays a name; anything with a suffix is a file path."""
+    return Path(name_or_path) if name_or_path.endswith(".toml") else name_or_path
+
+
 def _odd(n: float) -> int:
     k = max(3, int(round(n)))
     return k if k % 2 else k + 1
@@ -105,6 +110,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     image_grid = GeoGrid(0.0, 0.0, 1.0, *frame.shape)  # image space until fusion places it
     hz = camera_hazard(frame.dn.astype(np.float64), image_grid, unknown=~frame.valid,
                        window_px=window_px, lander=lander, sensor="camera",
+                       rule_base=_rules_ref(config.rules.camera),
                        keep_strengths=False)
     intr = SensorIntrinsics(cam.fov_x_deg, *frame.shape)
     hz = type(hz)(value=hz.value, unknown=hz.unknown, grid=hz.grid, sensor="camera",
@@ -139,6 +145,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
                            fov_y_deg=lc.fov_deg, divergence_mrad=lc.divergence_mrad,
                            subrays=lc.subrays, return_mode=lc.return_mode, noise_m=lc.noise_m)
         scan_fn, cell_cfg, mount_cfg = scan_lidar, lc.cell_size_m, lc.mount
+        rules = config.rules.lidar
     else:
         from renderers.radar import RadarModel, scan_radar
 
@@ -147,6 +154,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
                            subrays=rc.subrays, noise_m=rc.noise_m,
                            range_mode=rc.range_mode.replace("-", "_"))
         scan_fn, cell_cfg, mount_cfg = scan_radar, rc.cell_size_m, rc.mount
+        rules = config.rules.radar
     mount = make_mount(mount_cfg)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says it
@@ -165,7 +173,8 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     if note is None:
         try:
             hz = active_sensor_hazard(emap.elevation_m, emap.unknown, emap.grid, lander,
-                                      sensor=name, keep_strengths=False)
+                                      rule_base=_rules_ref(rules), sensor=name,
+                                      keep_strengths=False)
         except InputError as exc:
             if exc.field != "window_m":
                 raise
@@ -196,45 +205,56 @@ def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
     return np.where(m.unknown, np.nan, m.elevation_m)
 
 
-def run_sample(sample: Sample, sdir: Path) -> dict:
-    """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``."""
+@dataclass(frozen=True, eq=False)
+class SampleContext:
+    """What every frame of a sample shares: the world and its ground truth."""
+
+    terrain: Terrain
+    scene: object
+    lander: object
+    truth: object
+
+
+def _step_config(config: StudyConfig, altitude_m: float, x_m: float, y_m: float,
+                 target: tuple[float, float]) -> StudyConfig:
+    sc = config.spacecraft.model_copy(update={"altitude_m": altitude_m, "x_m": x_m, "y_m": y_m})
+    site = config.site.model_copy(update={"target_x_m": target[0], "target_y_m": target[1]})
+    return config.model_copy(update={"spacecraft": sc, "site": site})
+
+
+def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> dict:
+    """One frame: every sensor of the suite images the terrain, maps are fused, a site
+    is chosen and everything is scored against the truth. Products go into ``out``.
+
+    Returns
+    -------
+    dict
+        The frame's metrics (per sensor, fused, shadow, site; see the record schema).
+    """
     from fusion.pipeline import fuse_sensors
     from fusion.resample import resample_map
     from fusion.site import NoSiteError, select_site
-    from hazard.lander import LanderSpec
     from hazard.maps import HazardMap
-    from hazard.truth import ground_truth
-    from renderers.scene import build_scene
     from scenes.exr import write_exr
     from studies.metrics import cell_metrics, footprint_truly_safe, shadow_misclassification
 
-    config = sample.config
-    sdir = Path(sdir)
-    seed = sample_seed(config.seed, sample.index)
-    terrain = make_terrain(config.terrain)
-    lander = LanderSpec(config.lander.footprint_m, config.lander.slope_limit_deg,
-                        config.lander.obstacle_limit_m)
-    sun = Sun(config.sun.elevation_deg, config.sun.azimuth_deg, config.sun.irradiance_w_m2,
-              config.sun.sky_fraction)
-    ts = build_scene(terrain, sun, Surface(albedo=config.sensors.camera.albedo))
+    terrain, ts, lander, truth = ctx.terrain, ctx.scene, ctx.lander, ctx.truth
     sc_pose = spacecraft_pose(config, terrain, seed)
-
     inputs, frame = [], None
     for k, name in enumerate(config.suite):
         if name == "camera":
-            inp, frame = _camera(config, ts, sc_pose, seed, sdir, lander)
+            inp, frame = _camera(config, ts, sc_pose, seed, out, lander)
         else:
-            inp = _active(name, config, ts, sc_pose, seed + 1000 * (k + 1), sdir, lander,
+            inp = _active(name, config, ts, sc_pose, seed + 1000 * (k + 1), out, lander,
                           terrain)
         inputs.append(inp)
     fc = config.fusion
     fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
                          methods=fc.resample, cell_size_m=fc.cell_size_m)
-    fused.write(sdir / "fused.exr")
-    fused.to_png(sdir / "fused.png")
+    fused.write(out / "fused.exr")
+    fused.to_png(out / "fused.png")
 
-    # --- ground truth: from the terrain itself, on the fused grid, for scoring only ------
-    truth = ground_truth(terrain, lander)
+    # --- ground truth on the fused grid: from the terrain itself, for scoring only --------
     g = fused.grid
     t_bin = resample_map(truth.binary, g, "nearest")
     t_grad = resample_map(truth.graded, g, "nearest")
@@ -248,8 +268,8 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     if frame is not None:
         shadow = _shadow_on_grid(frame, g)
         truth_ch["shadow"] = shadow.astype(np.float32)
-    write_exr(sdir / "truth.exr", truth_ch, {"grid": g.to_dict(), "sensor": "truth",
-                                             "lander": lander.to_dict()})
+    write_exr(out / "truth.exr", truth_ch, {"grid": g.to_dict(), "sensor": "truth",
+                                            "lander": lander.to_dict()})
 
     # --- metrics --------------------------------------------------------------------------
     metrics: dict = {}
@@ -258,12 +278,9 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     betas = dict(zip(fused.sensors, fused.betas, strict=True))
     for name, m in maps.items():
         entry = cell_metrics(m.value, m.unknown, true_safe, t_grad.value, truth_known)
-        if name == "fused":
-            known = ~fused.unknown
-            entry["certainty"] = float(fused.certainty[known].mean()) if known.any() else 0.0
-        else:
-            known = ~m.unknown
-            entry["certainty"] = float(betas[name][known].mean()) if known.any() else 0.0
+        known = ~m.unknown
+        b = fused.certainty if name == "fused" else betas[name]
+        entry["certainty"] = float(b[known].mean()) if known.any() else 0.0
         metrics[name] = entry
     if shadow is not None:
         in_shadow = np.nan_to_num(shadow, nan=0.0) >= 0.5
@@ -285,7 +302,92 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     except NoSiteError as exc:
         site["reason"] = f"{exc.reason}: {exc.message}"
     metrics["site"] = site
-    return {"seed": seed, "metrics": metrics}
+    return metrics
+
+
+def _step_summary(step: int, t_s: float, config: StudyConfig, metrics: dict) -> dict:
+    sc = config.spacecraft
+    row = {"step": step, "t_s": t_s, "altitude_m": sc.altitude_m, "x_m": sc.x_m,
+           "y_m": sc.y_m, "target_x_m": config.site.target_x_m,
+           "target_y_m": config.site.target_y_m}
+    for name in (*config.suite, "fused"):
+        m = metrics[name]
+        row.update({f"{name}.certainty": m["certainty"], f"{name}.coverage": m["coverage"],
+                    f"{name}.missed_hazard_rate": m["missed_hazard_rate"],
+                    f"{name}.false_alarm_rate": m["false_alarm_rate"]})
+    row.update({f"site.{k}": v for k, v in metrics["site"].items() if k != "reason"})
+    return row
+
+
+def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) -> dict:
+    """A descent (:class:`studies.config.DescentConfig`): one frame per step, the site
+    retargeted as the spacecraft comes down. The final step's products are the sample's;
+    with ``save_steps`` every step's go to ``steps/NN/``. Writes ``descent.csv``."""
+    import shutil
+
+    import pandas as pd
+
+    from studies.store import atomic_write_bytes
+
+    d = config.descent
+    alts = d.altitudes_m()
+    target = (config.site.target_x_m, config.site.target_y_m)
+    x, y = config.spacecraft.x_m, config.spacecraft.y_m
+    rows = []
+    scratch = sdir / ".steps-scratch"
+    metrics = {}
+    t = 0.0
+    for step, alt in enumerate(alts):
+        if step:
+            dt = (alts[step - 1] - alt) / d.descent_rate_m_s
+            t += dt
+            x += d.drift_x_m_s * dt
+            y += d.drift_y_m_s * dt
+        last = step == len(alts) - 1
+        cfg = _step_config(config, alt, x, y, target)
+        if last:
+            out = sdir
+        elif d.save_steps:
+            out = sdir / "steps" / f"{step:02d}"
+        else:
+            out = scratch
+        out.mkdir(parents=True, exist_ok=True)
+        metrics = run_frame(cfg, ctx, seed + 7919 * step, out)
+        rows.append(_step_summary(step, t, cfg, metrics))
+        if d.retarget and metrics["site"]["found"]:
+            target = (metrics["site"]["x_m"], metrics["site"]["y_m"])
+    shutil.rmtree(scratch, ignore_errors=True)
+    csv = pd.DataFrame(rows).to_csv(index=False)
+    atomic_write_bytes(sdir / "descent.csv", csv.encode())
+    metrics["descent"] = {"n_steps": len(rows), "final_truly_safe": rows[-1]["site.truly_safe"],
+                          "final_divert_m_from_initial_target": (
+                              None if not metrics["site"]["found"] else float(np.hypot(
+                                  metrics["site"]["x_m"] - config.site.target_x_m,
+                                  metrics["site"]["y_m"] - config.site.target_y_m)))}
+    return {"metrics": metrics, "descent": rows}
+
+
+def run_sample(sample: Sample, sdir: Path) -> dict:
+    """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``
+    (and ``descent``, one row per step, for a descent)."""
+    from hazard.lander import LanderSpec
+    from hazard.truth import ground_truth
+    from renderers.scene import build_scene
+
+    config = sample.config
+    sdir = Path(sdir)
+    seed = sample_seed(config.seed, sample.index)
+    terrain = make_terrain(config.terrain)
+    lander = LanderSpec(config.lander.footprint_m, config.lander.slope_limit_deg,
+                        config.lander.obstacle_limit_m)
+    sun = Sun(config.sun.elevation_deg, config.sun.azimuth_deg, config.sun.irradiance_w_m2,
+              config.sun.sky_fraction)
+    ts = build_scene(terrain, sun, Surface(albedo=config.sensors.camera.albedo))
+    ctx = SampleContext(terrain=terrain, scene=ts, lander=lander,
+                        truth=ground_truth(terrain, lander))
+    if config.descent is not None:
+        return {"seed": seed, **run_descent(config, ctx, seed, sdir)}
+    return {"seed": seed, "metrics": run_frame(config, ctx, seed, sdir)}
 
 
 def check_sample_inputs(config: StudyConfig) -> None:
