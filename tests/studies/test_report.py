@@ -109,6 +109,14 @@ def _decode_png_uri(src: str) -> np.ndarray:
     return img
 
 
+def _expected_images(study_dir: Path) -> int:
+    """4 study figures + 2 map panels (one per suite) + the 3-D view where GL renders."""
+    has_3d = any((study_dir / "report").glob("view3d_*.png"))
+    if not has_3d:  # then the page must say why instead
+        assert '<div class="note">' in (study_dir / "report.html").read_text()
+    return 6 + has_3d
+
+
 EXPECTED_TITLES = ("Errors against ground truth vs Sun elevation (deg)",
                    "Shadow misclassification vs sun elevation",
                    "Selected site truly safe, per suite", "Confusion matrices per sensor")
@@ -124,7 +132,7 @@ def test_report_files_and_last_line(report, study_dir):
         assert t in p.h3, (t, p.h3)
     assert sum(t.startswith("Maps of sample") for t in p.h3) == 2  # one per suite
     assert any(t.startswith("3-D view of") for t in p.h3)
-    assert len(p.srcs) >= 7
+    assert len(p.srcs) == _expected_images(study_dir)
     for src in p.srcs:
         _decode_png_uri(src)
     # self-contained: nothing loaded from elsewhere, no script
@@ -367,10 +375,24 @@ def test_page_in_headless_chromium(report, chromium, tmp_path):
     errors, info, shot = _load_in_browser(chromium, html_path)
     (tmp_path / "report.png").write_bytes(base64.b64decode(shot))
     assert errors == []
-    assert len(info["imgs"]) >= 7
+    assert len(info["imgs"]) == _expected_images(html_path.parent)
     for im in info["imgs"]:  # every image decoded by the browser itself
         assert im["complete"] and im["data"] and im["w"] > 50 and im["h"] > 50, im
     for t in EXPECTED_TITLES:
         assert t in info["titles"]
     assert info["height"] > 2400
     _decode_png_uri("data:image/png;base64," + shot)
+
+
+def test_report_without_gl_says_why_instead_of_crashing(study_dir, tmp_path, monkeypatch):
+    from studies import report as report_mod
+    from studies import view3d
+
+    d = tmp_path / "copy"
+    shutil.copytree(study_dir, d, ignore=shutil.ignore_patterns("report", "report.html"))
+    monkeypatch.setattr(view3d.sys, "executable", "/bin/false")  # the GL child process dies
+    page = report_mod.build_report(d).read_text()
+    assert '<div class="note">' in page and "could not be rendered" in page
+    assert not list((d / "report").glob("view3d_*.png"))
+    assert list((d / "report").glob("view3d_*.csv"))  # the numbers are still written
+    assert page.count("<img ") == 6

@@ -20,8 +20,8 @@ def _png(fig, tmp_path, name="f.png") -> np.ndarray:
 
 
 def test_proportions_error_bars_are_wilson_intervals(tmp_path):
-    # Published 95 % Wilson intervals: 3/10 -> (0.1078, 0.6032); 10/10 -> (0.7225, 1.0)
-    # (Newcombe 1998, Table I method 3; Brown, Cai & DasGupta 2001).
+    # 95 % Wilson score intervals worked by hand (z = 1.96, z^2/n = 0.38415):
+    # 3/10 -> centre 0.35551 +- 0.24772 = (0.1078, 0.6032); 10/10 -> 0.86124 +- 0.13877.
     fig = plots.plot_proportions(["camera+lidar+radar", "lidar+radar"], [3, 10], [10, 10],
                                  ylabel="share truly safe")
     ax = fig.axes[0]
@@ -61,6 +61,8 @@ def test_confusion_matrix_shows_counts_and_row_shares(tmp_path):
     fused_cells = {t.get_position(): t.get_text() for t in fig.axes[1].texts}
     assert fused_cells[(3, 3)] == "30\n75 %"
     _png(fig, tmp_path)
+    empty = plots.plot_confusion_matrices({"radar": np.zeros((4, 4), int)})
+    assert empty.axes[0].get_title() == "radar\n(no known cells)"
     with pytest.raises(InputError, match="4 x 4"):
         plots.plot_confusion_matrices({"camera": np.zeros((3, 3))})
 

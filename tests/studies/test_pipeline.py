@@ -1,0 +1,66 @@
+"""The per-sample pipeline: provenance in every record, descent bookkeeping, example configs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from studies.config import DescentConfig, expand_sweep, load_study, parse_study
+from studies.runner import run_study_inline
+
+CONFIGS = sorted((Path(__file__).resolve().parents[2] / "studies" / "configs").glob("*.toml"))
+
+TINY_DESCENT = {
+    "name": "descent", "seed": 3,
+    "terrain": {"kind": "default", "size_cells": 96, "cell_size_m": 0.5},
+    "sensors": {"camera": {"resolution_px": 48, "spp": 1, "fov_deg": 50.0},
+                "lidar": {"beams": 24, "subrays": 4, "fov_deg": 30.0},
+                "radar": {"beams": 4, "subrays": 64}},
+    "site": {"target_x_m": 5.0, "target_y_m": -5.0},
+    "descent": {"start_altitude_m": 130.0, "end_altitude_m": 55.0, "descent_rate_m_s": 25.0,
+                "time_step_s": 1.0, "drift_x_m_s": 1.0},
+}
+
+
+def test_descent_altitudes_closed_form():
+    d = DescentConfig(start_altitude_m=1000, end_altitude_m=60, descent_rate_m_s=40,
+                      time_step_s=3)
+    # 120 m per step: 1000, 880, ..., 160 (8 steps) then the end altitude
+    assert d.altitudes_m() == [1000.0 - 120.0 * k for k in range(8)] + [60.0]
+
+
+def test_descent_record_and_retargeting(tmp_path, variant):
+    study = parse_study(TINY_DESCENT)
+    summary = run_study_inline(study, tmp_path / "out", threads=1)
+    assert summary.done == 1
+    sdir = next((tmp_path / "out" / "samples").iterdir())
+    rec = json.loads((sdir / "record.json").read_text())
+    # provenance of every output
+    for key in ("config", "overrides", "seed", "variant", "versions", "git_commit"):
+        assert key in rec
+    assert rec["variant"] == variant
+    assert json.loads((tmp_path / "out" / "study.json").read_text())["config_hash"] == \
+        study.hash()
+    steps = pd.read_csv(sdir / "descent.csv")
+    assert steps["altitude_m"].tolist() == [130.0, 105.0, 80.0, 55.0]
+    # drift 1 m/s over 1 s steps
+    assert steps["x_m"].tolist() == pytest.approx([0.0, 1.0, 2.0, 3.0])
+    assert steps["t_s"].tolist() == pytest.approx([0.0, 1.0, 2.0, 3.0])
+    # continuous retargeting: each step aims at the site chosen in the step before
+    assert (steps.loc[0, "target_x_m"], steps.loc[0, "target_y_m"]) == (5.0, -5.0)
+    for k in range(1, len(steps)):
+        if steps.loc[k - 1, "site.found"]:
+            assert steps.loc[k, "target_x_m"] == pytest.approx(steps.loc[k - 1, "site.x_m"])
+            assert steps.loc[k, "target_y_m"] == pytest.approx(steps.loc[k - 1, "site.y_m"])
+    assert rec["metrics"]["descent"]["n_steps"] == 4
+    assert not (sdir / ".steps-scratch").exists()
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_example_configs_validate(path):
+    study = load_study(path)
+    samples = expand_sweep(study)
+    assert samples and len({s.sample_id for s in samples}) == len(samples)
