@@ -4,7 +4,9 @@ PYTHON ?= python3
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.landsight-installed
 
-.PHONY: setup llvm chromium test lint demo bench clean
+.PHONY: setup llvm sysdeps test lint demo bench clean
+
+DEMO_OUT ?= out/demo
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,17 +26,37 @@ llvm: $(STAMP)
 	  echo "landsight: no libLLVM >= 16 found; for 2-9x faster renders run: sudo apt-get install libllvm19"; \
 	fi
 
+# Debian packages the tests use where present: chromium (the report's browser test) and
+# EGL/Mesa (pyvista's off-screen 3-D view). Installed only where we are root with apt;
+# elsewhere the tests that need them skip with the reason.
+SYSDEPS := chromium libegl1 libegl-mesa0 libgl1-mesa-dri
+sysdeps:
+	@missing=""; for p in $(SYSDEPS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -z "$$missing" ]; then true; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "landsight: installing$$missing"; \
+	  (DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null 2>&1 || \
+	   (apt-get update -qq >/dev/null 2>&1 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null 2>&1)) \
+	    || echo "landsight: could not install$$missing; the tests that need them will skip"; \
+	else \
+	  echo "landsight: missing$$missing (sudo apt-get install$$missing); the tests that need them will skip"; \
+	fi
+
 setup: $(STAMP) llvm
 
 lint: setup
 	$(PY) -m ruff check .
 
-test: setup
+test: setup sysdeps
 	$(PY) -m ruff check .
 	$(PY) -m pytest
 
-demo: setup
-	$(VENV)/bin/landsight demo
+# Frames at three sun elevations, then a small study end to end and its report;
+# the last line printed is the path of report.html. Reruns resume the study.
+demo: setup sysdeps
+	$(VENV)/bin/landsight demo --out $(DEMO_OUT)/frames
+	$(VENV)/bin/landsight run studies/configs/demo.toml --out $(DEMO_OUT)/study
+	$(VENV)/bin/landsight report $(DEMO_OUT)/study
 
 bench: setup
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

@@ -57,6 +57,8 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
     if store.is_finished(sid):
         return {"sample_id": sid, "status": "skipped", "seconds": 0.0}
     sdir.mkdir(parents=True, exist_ok=True)
+    for stale in sdir.rglob(".*.tmp*"):  # writes a killed run left half-done
+        stale.unlink(missing_ok=True)
     t0 = time.perf_counter()
     try:
         used_variant = set_variant(variant, threads=threads)

@@ -128,8 +128,9 @@ def test_sigkill_midway_then_resume(tmp_path):
     finished = sorted(out.glob("samples/*/record.json"))
     assert 2 <= len(finished) < 6
     before = {p.parent.name: p.stat().st_mtime_ns for p in finished}
-    for f in out.rglob("*.exr"):  # every file left behind reads back
-        read_exr(f)
+    for f in out.rglob("*.exr"):  # every file left under its final name reads back
+        if not f.name.startswith("."):  # .NAME.*.tmp.exr: a write the kill interrupted
+            read_exr(f)
     r = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert f"{len(before)} already done" in r.stdout
@@ -137,6 +138,7 @@ def test_sigkill_midway_then_resume(tmp_path):
     assert len(after) == 6
     assert all(after[k] == v for k, v in before.items())  # nothing recomputed
     assert len(pd.read_csv(out / "manifest.csv")) == 6
+    assert not list(out.rglob(".*.tmp*"))  # the rerun swept interrupted writes away
 
 
 def _free_port() -> int:
