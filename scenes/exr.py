@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import OpenEXR
 
+from scenes.atomic import atomic_path
 from scenes.errors import InputError
 
 META_ATTRIBUTE = "landsight"
@@ -64,16 +64,8 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
             out[name] = np.ascontiguousarray(a.astype(np.float32))
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
               META_ATTRIBUTE: json.dumps(metadata or {}, sort_keys=True, default=_json_default)}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.exr", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".tmp.exr") as tmp:
         OpenEXR.File(header, out).write(tmp)
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; products are for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 
@@ -100,15 +92,6 @@ def read_exr(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
     if isinstance(raw, bytes):
         raw = raw.decode()
     return channels, json.loads(raw)
-
-
-def _read_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _read_umask()  # once, at import: os.umask is process-wide and racy in threads
 
 
 def _json_default(obj):

@@ -22,6 +22,7 @@ import numpy as np
 from scenes.errors import InputError
 from scenes.grid import GeoGrid
 from scenes.pose import Attitude, Mount, Pose
+from scenes.source import load_terrain
 from scenes.sun import Sun
 from scenes.surface import Surface
 from scenes.terrain import Terrain
@@ -39,14 +40,8 @@ def sample_seed(study_seed: int, index: int) -> int:
 
 def make_terrain(cfg: TerrainConfig) -> Terrain:
     """The study's terrain: a procedural kind with its seed, or a real DEM."""
-    if cfg.dem is not None:
-        from scenes.dem import load_dem
-
-        return load_dem(cfg.dem)
-    from scenes.procedural import generate
-
-    return generate(cfg.kind, seed=cfg.seed, size_cells=cfg.size_cells,
-                    cell_size_m=cfg.cell_size_m)
+    return load_terrain(cfg.kind, cfg.dem, seed=cfg.seed, size_cells=cfg.size_cells,
+                        cell_size_m=cfg.cell_size_m)
 
 
 def make_mount(cfg: MountConfig) -> Mount:

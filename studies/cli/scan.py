@@ -231,14 +231,10 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
 
 
 def _terrain(req: ScanRequest):
-    if req.dem is not None:
-        from scenes.dem import load_dem
+    from scenes.source import load_terrain
 
-        return load_dem(req.dem)
-    from scenes.procedural import generate
-
-    return generate(req.terrain_kind, seed=req.terrain_seed, size_cells=req.terrain_size,
-                    cell_size_m=req.terrain_cell_m)
+    return load_terrain(req.terrain_kind, req.dem, seed=req.terrain_seed,
+                        size_cells=req.terrain_size, cell_size_m=req.terrain_cell_m)
 
 
 def _backend(req: ScanRequest) -> str:
