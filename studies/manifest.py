@@ -77,7 +77,8 @@ finished when its `record.json` exists.
   - `fused.exr`: F-hazard `H` (0..255), certainty `B` (0..1), `unknown`.
   - `truth.exr`: ground truth on the fused grid: `T` (graded truth hazard),
     `safe` (1 = truly safe for the lander), `slope_deg`, `obstacle_m`, `shadow`
-    (share of the cell in camera shadow), `unknown`.
+    (share of the cell in camera shadow), `unknown`, `label` (terrain label at the
+    cell centre: 0 ground, 1.. craters, 1000000.. rocks, 4294967295 none).
 
 All maps are on north-up grids: row 0 is north; the header's `grid` gives the
 top-left corner (`origin_x_m`, `origin_y_m`) and `cell_size_m`, in metres.

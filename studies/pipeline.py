@@ -189,6 +189,17 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
                           context={"sun_elevation_deg": config.sun.elevation_deg})
 
 
+def _labels_on_grid(terrain: Terrain, grid: GeoGrid) -> np.ndarray:
+    """Terrain label (scenes.terrain) at each cell centre of ``grid``, as uint32:
+    labels >= 0 as they are, nodata and outside the terrain as 2**32 - 1."""
+    xs, ys = grid.meshgrid()
+    r, c = terrain.grid.rc_of(xs, ys)
+    inside = (r >= 0) & (r < terrain.grid.rows) & (c >= 0) & (c < terrain.grid.cols)
+    lab = np.full(grid.shape, -1, np.int64)
+    lab[inside] = terrain.labels[r[inside], c[inside]]
+    return np.where(lab < 0, np.iinfo(np.uint32).max, lab).astype(np.uint32)
+
+
 def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
     """Share of the camera's valid pixels in each cell whose hit point is in shadow
     (ground truth from the renderer; NaN where the camera saw nothing)."""
@@ -258,7 +269,8 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
     truth_ch = {"T": t_grad.value, "safe": true_safe.astype(np.float32),
                 "slope_deg": t_bin.layers.get("slope_deg", np.zeros(g.shape)),
                 "obstacle_m": t_bin.layers.get("obstacle_m", np.zeros(g.shape)),
-                "unknown": (~truth_known).astype(np.float32)}
+                "unknown": (~truth_known).astype(np.float32),
+                "label": _labels_on_grid(terrain, g)}
     shadow = None
     if frame is not None:
         shadow = _shadow_on_grid(frame, g)

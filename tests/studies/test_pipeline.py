@@ -64,3 +64,29 @@ def test_example_configs_validate(path):
     study = load_study(path)
     samples = expand_sweep(study)
     assert samples and len({s.sample_id for s in samples}) == len(samples)
+
+
+def test_truth_labels_on_the_fused_grid(tmp_path, variant):
+    from hazard.maps import HazardMap
+    from scenes.exr import read_exr
+    from studies.pipeline import make_terrain
+
+    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc["spacecraft"] = {"altitude_m": 120.0}
+    study = parse_study(doc)
+    run_study_inline(study, tmp_path / "o", threads=1)
+    sdir = next((tmp_path / "o" / "samples").iterdir())
+    ch, meta = read_exr(sdir / "truth.exr")
+    grid = HazardMap.read(sdir / "fused.exr").grid
+    terrain = make_terrain(study.terrain)
+    # brute force: the terrain cell under each fused cell centre, by its bounds
+    x0, _, _, y1 = terrain.grid.bounds
+    for r, c in [(0, 0), (grid.rows // 2, grid.cols // 3), (grid.rows - 1, grid.cols - 1)]:
+        x, y = grid.xy_of(r, c)
+        tc = int((x - x0) // terrain.grid.cell_size_m)
+        tr = int((y1 - y) // terrain.grid.cell_size_m)
+        if 0 <= tr < terrain.grid.rows and 0 <= tc < terrain.grid.cols:
+            assert ch["label"][r, c] == terrain.labels[tr, tc]
+        else:
+            assert ch["label"][r, c] == 2**32 - 1
+    assert meta["sensor"] == "truth" and set(ch) >= {"T", "safe", "shadow", "label", "unknown"}
