@@ -147,22 +147,25 @@ def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes:
     if not (x.shape == y.shape == z.shape):
         raise InputError("points", f"x, y, z sizes differ: {x.size}, {y.size}, {z.size}")
     ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & grid.contains(x, y)
-    r, c = grid.rc_of(x[ok], y[ok])
+    if not ok.all():
+        x, y, z = x[ok], y[ok], z[ok]
+    r, c = grid.rc_of(x, y)
     # a point exactly on the south or east outer edge belongs to the last row / column
-    r = np.clip(r, 0, grid.rows - 1)
-    c = np.clip(c, 0, grid.cols - 1)
+    np.clip(r, 0, grid.rows - 1, out=r)
+    np.clip(c, 0, grid.cols - 1, out=c)
     flat = r * grid.cols + c
-    zs = z[ok]
     n = grid.rows * grid.cols
+    # one pass over the points per statistic (bincount), one over the cells
     count = np.bincount(flat, minlength=n)
+    unknown = (count == 0).reshape(grid.shape)
     if reducer == "mean":
-        with np.errstate(invalid="ignore", divide="ignore"):
-            elev = np.bincount(flat, weights=zs, minlength=n) / count
+        # an empty cell's sum is 0 and its count is lifted to 1: 0 there, no 0 / 0
+        elev = np.bincount(flat, weights=z, minlength=n) / np.maximum(count, 1)
     else:
         elev = np.full(n, np.inf if reducer == "min" else -np.inf)
-        (np.minimum if reducer == "min" else np.maximum).at(elev, flat, zs)
-    unknown = (count == 0).reshape(grid.shape)
-    elev = np.where(unknown.ravel(), 0.0, elev).reshape(grid.shape)
+        (np.minimum if reducer == "min" else np.maximum).at(elev, flat, z)
+        elev = np.where(unknown.ravel(), 0.0, elev)
+    elev = elev.reshape(grid.shape)
     filled = np.zeros(grid.shape, bool)
     if fill_holes and (~unknown).any():
         elev, filled = _fill_holes(elev, unknown, max_hole_cells)

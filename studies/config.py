@@ -60,6 +60,9 @@ class SunConfig(_Strict):
     azimuth_deg: Annotated[float, Field(ge=0, lt=360)] = 135.0
     irradiance_w_m2: PositiveFloat = 586.2
     sky_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    # solar disc (renderers.sun_disc): penumbrae and the shadow_fraction truth
+    disc: bool = False
+    distance_au: Annotated[float, Field(gt=0, le=100)] = 1.524
 
 
 class SpacecraftConfig(_Strict):
@@ -94,6 +97,30 @@ class CameraConfig(_Strict):
     albedo: Annotated[float, Field(ge=0, le=1)] = 0.25
     window_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
+    # radiometric fidelity (renderers.regolith / noise / exposure / optics); the defaults
+    # reproduce the noise-free Lambertian camera
+    reflectance: Literal["lambert", "lommel-seeliger", "lunar-lambert", "hapke"] = "lambert"
+    reflectance_params: dict[str, float | str] = {}
+    regolith_preset: Literal["moon", "mars"] | None = None  # albedo too, unless albedo is set
+    noise: bool = False
+    gain_e_per_dn: Annotated[float, Field(gt=0)] = 4.0
+    read_noise_e: Annotated[float, Field(ge=0)] = 10.0
+    dark_current_e_s: Annotated[float, Field(ge=0)] = 25.0
+    full_well_e: Annotated[float, Field(gt=0)] = 16000.0
+    prnu: Annotated[float, Field(ge=0, le=0.5)] = 0.01
+    dsnu_e_s: Annotated[float, Field(ge=0)] = 5.0
+    fpn_seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
+    exposure: Literal["fixed", "auto"] = "fixed"
+    exposure_s: Annotated[float, Field(gt=0, le=1000)] = 0.01
+    auto_percentile: Annotated[float, Field(gt=0, le=100)] = 99.0
+    auto_target: Annotated[float, Field(gt=0, le=1)] = 0.8
+    psf: Literal["none", "gaussian", "airy"] = "none"
+    psf_sigma_px: Annotated[float, Field(gt=0, le=64)] = 0.5
+    airy_radius_px: Annotated[float, Field(gt=0, le=64)] = 1.22
+    jitter_rate_mrad_s: Annotated[float, Field(ge=0)] = 0.0
+    jitter_direction_deg: Annotated[float, Field(ge=-360, le=360)] = 0.0
+    jitter_rms_mrad_s: Annotated[float, Field(ge=0)] = 0.0
+    jitter_corner_hz: Annotated[float, Field(gt=0)] = 10.0
 
 
 class LidarConfig(_Strict):
@@ -162,16 +189,18 @@ class DescentConfig(_Strict):
 
     Altitude falls at ``descent_rate_m_s`` from ``start_altitude_m`` to
     ``end_altitude_m`` in steps of ``time_step_s`` (the last step lands exactly on
-    ``end_altitude_m``); the spacecraft drifts laterally at ``drift_x_m_s, drift_y_m_s``
-    and, with ``retarget``, aims each step at the site selected in the previous one
-    (continuous retargeting). Attitude jitter is ``spacecraft.attitude_jitter_deg``,
-    drawn anew at every step.
+    ``end_altitude_m``); between steps the spacecraft flies toward its current target
+    at up to ``max_lateral_speed_m_s`` (a guidance proxy; 0 = no steering) and drifts at
+    ``drift_x_m_s, drift_y_m_s``; with ``retarget``, each step aims at the site selected
+    in the previous one (continuous retargeting). Attitude jitter is
+    ``spacecraft.attitude_jitter_deg``, drawn anew at every step.
     """
 
     start_altitude_m: Annotated[float, Field(gt=0, le=20000)] = 600.0
     end_altitude_m: Annotated[float, Field(gt=0, le=20000)] = 60.0
     descent_rate_m_s: Annotated[float, Field(gt=0, le=1000)] = 30.0
     time_step_s: Annotated[float, Field(gt=0, le=600)] = 6.0
+    max_lateral_speed_m_s: Annotated[float, Field(ge=0, le=200)] = 5.0
     drift_x_m_s: Annotated[float, Field(ge=-100, le=100)] = 0.0
     drift_y_m_s: Annotated[float, Field(ge=-100, le=100)] = 0.0
     retarget: bool = True

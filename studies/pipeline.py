@@ -95,8 +95,20 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
         cam = CameraModel(cc.resolution_px, cc.resolution_px)
     mount = make_mount(cc.mount)
     pose = mount.sensor_pose(sc_pose)
-    frame = render_frame(ts, cam, pose, settings=RenderSettings(spp=cc.spp, seed=seed,
-                                                                integrator=cc.integrator))
+    from renderers.exposure import ExposureControl
+    from renderers.noise import NoiseModel
+    from renderers.optics import JitterModel, Optics
+    from renderers.sensor_model import SensorModel
+
+    noise = (NoiseModel(cc.gain_e_per_dn, cc.read_noise_e, cc.dark_current_e_s, cc.full_well_e,
+                        cc.prnu, cc.dsnu_e_s, fpn_seed=cc.fpn_seed) if cc.noise else None)
+    jitter = JitterModel(cc.jitter_rate_mrad_s, cc.jitter_direction_deg, cc.jitter_rms_mrad_s,
+                         cc.jitter_corner_hz, seed=seed)
+    optics = Optics(cc.psf, cc.psf_sigma_px, cc.airy_radius_px, jitter if jitter.active else None)
+    frame = render_frame(ts, cam, pose, sensor=SensorModel(exposure_s=cc.exposure_s),
+                         settings=RenderSettings(spp=cc.spp, seed=seed, integrator=cc.integrator),
+                         noise=noise, optics=optics,
+                         exposure=ExposureControl(cc.exposure, cc.auto_percentile, cc.auto_target))
     write_frame(frame, sdir / "camera.exr")
     write_preview_png(frame, sdir / "camera.png")
     # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
@@ -162,7 +174,13 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     if scan.coverage > 0:
         emap = elevation_from_scan(scan, cell_size_m=cell)
     else:
-        emap = elevation_from_scan(scan, grid=terrain.grid.with_cell_size(cell))
+        # nothing seen: one UNKNOWN cell under the boresight, so that a blind sensor does
+        # not stretch the common grid (and dilute coverage) over ground nobody saw
+        try:
+            cx, cy = scan.pose.ground_intercept(sc_pose.z_m - config.spacecraft.altitude_m)
+        except InputError:
+            cx, cy = sc_pose.x_m, sc_pose.y_m
+        emap = elevation_from_scan(scan, grid=GeoGrid.centered(1, 1, cell, cx, cy))
     write_geotiff(sdir / f"{name}_elevation.tif", emap)
     note = "no return in the range window" if emap.unknown.all() else None
     if note is None:
@@ -287,7 +305,7 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
         entry = cell_metrics(m.value, m.unknown, true_safe, t_grad.value, truth_known)
         known = ~m.unknown
         b = fused.certainty if name == "fused" else betas[name]
-        entry["certainty"] = float(b[known].mean()) if known.any() else 0.0
+        entry["certainty"] = float(b[known].mean()) if known.any() else float("nan")
         metrics[name] = entry
     if shadow is not None:
         in_shadow = np.nan_to_num(shadow, nan=0.0) >= 0.5
@@ -326,6 +344,17 @@ def _step_summary(step: int, t_s: float, config: StudyConfig, metrics: dict) -> 
     return row
 
 
+def steer(position: tuple[float, float], target: tuple[float, float],
+          max_step_m: float) -> tuple[float, float]:
+    """Move from ``position`` straight toward ``target`` by at most ``max_step_m`` (m)."""
+    dx, dy = target[0] - position[0], target[1] - position[1]
+    dist = math.hypot(dx, dy)
+    if dist <= max_step_m:
+        return (float(target[0]), float(target[1]))
+    k = max_step_m / dist
+    return (position[0] + k * dx, position[1] + k * dy)
+
+
 def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) -> dict:
     """A descent (:class:`studies.config.DescentConfig`): one frame per step, the site
     retargeted as the spacecraft comes down. The final step's products are the sample's;
@@ -348,6 +377,7 @@ def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) 
         if step:
             dt = (alts[step - 1] - alt) / d.descent_rate_m_s
             t += dt
+            x, y = steer((x, y), target, d.max_lateral_speed_m_s * dt)
             x += d.drift_x_m_s * dt
             y += d.drift_y_m_s * dt
         last = step == len(alts) - 1
@@ -388,8 +418,15 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     lander = LanderSpec(config.lander.footprint_m, config.lander.slope_limit_deg,
                         config.lander.obstacle_limit_m)
     sun = Sun(config.sun.elevation_deg, config.sun.azimuth_deg, config.sun.irradiance_w_m2,
-              config.sun.sky_fraction)
-    ts = build_scene(terrain, sun, Surface(albedo=config.sensors.camera.albedo))
+              config.sun.sky_fraction, distance_au=config.sun.distance_au, disc=config.sun.disc)
+    from renderers.regolith import make_surface
+
+    cc = config.sensors.camera  # the preset's albedo unless albedo is set in the config
+    surface: Surface = make_surface(
+        cc.reflectance, cc.albedo if ("albedo" in cc.model_fields_set or cc.regolith_preset
+                                      is None) else None, cc.reflectance_params,
+        cc.regolith_preset)
+    ts = build_scene(terrain, sun, surface)
     ctx = SampleContext(terrain=terrain, scene=ts, lander=lander,
                         truth=ground_truth(terrain, lander))
     if config.descent is not None:

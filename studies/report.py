@@ -13,6 +13,13 @@ Which figures appear depends on the sweep (the ``param.*`` columns of the manife
 * error against ground truth (missed-hazard and false-alarm rates, mean certainty)
   per sensor and fused against each swept physical parameter (sun elevation,
   altitude, ...): paper section III, the "hazard maps versus ground truth" output;
+* for a study without such a parameter (suite x targets x seeds), the same rates per
+  group as bars, pooled by cell counts, with 95 % Wilson intervals;
+* for descents (a ``[descent]`` study: one frame per step, continuous retargeting),
+  the error against altitude during the descent (rates and certainty factors per
+  sensor from each sample's ``descent.csv``; mean over descents with the range as a
+  band, one row per group) and the trajectories of the selected site over the final
+  F-hazard map (paper Fig. 9 at every step);
 * shadow misclassification against sun elevation (camera and fused: truly safe
   cells called not safe, in shadow and lit), the weakness named in paper II-C;
 * the share of samples whose selected site is truly safe, per sensor suite (or per
@@ -27,6 +34,8 @@ landing targets, spacecraft position) is an x axis; a swept non-numeric paramete
 (suite, rule set, terrain kind) is a group, drawn with its own line style; replicate
 keys are pooled. Rates at one x value are pooled over samples by cell counts
 (sum of errors / sum of cells), and the band shows the range of the per-sample rates.
+A descent sample's record holds its final step, so every figure but the two descent
+figures scores the final step (the final site, for the site-safety figure).
 """
 
 from __future__ import annotations
@@ -202,7 +211,13 @@ def _group_keys(res: StudyResults, groups: Sequence[str]) -> list[tuple]:
 def _group_label(groups: Sequence[str], values: tuple) -> str:
     parts = []
     for g, v in zip(groups, values, strict=True):
-        parts.append(f"{v}" if g == "suite" else f"{g.rsplit('.', 1)[-1]} {v}")
+        if g == "suite":
+            parts.append(f"{v}")
+        elif _is_number(v):  # e.g. "Sun elevation 20 deg" (a swept x value split into rows)
+            name, _, unit = param_label(g).partition(" (")
+            parts.append(f"{name} {v:g}" + (f" {unit.rstrip(')')}" if unit else ""))
+        else:
+            parts.append(f"{g.rsplit('.', 1)[-1]} {v}")
     return ", ".join(parts)
 
 
@@ -349,7 +364,9 @@ def figure_error_curves(res: StudyResults, x_key: str, out_dir: Path) -> FigureI
                f"sensor saw nothing). Rates are pooled over the samples at each value by cell "
                f"counts (about {n_per:.1f} samples per value)"
                + ("; shaded bands span the per-sample rates" if n_per > 1 else "")
-               + (f"; line styles tell {', '.join(groups)} apart" if groups else "") + ".")
+               + (f"; line styles tell {', '.join(groups)} apart" if groups else "") + "."
+               + (" Descents are scored at their final step (the error during the descent "
+                  "is the figure against altitude)." if _descent_indices(res) else ""))
     return FigureItem(key, f"Errors against ground truth vs {label}", caption, png, csv)
 
 
@@ -437,9 +454,15 @@ def figure_site_safety(res: StudyResults, out_dir: Path) -> FigureItem:
         labels.append(label)
         ks.append(k)
         ns.append(n)
-        rows.append({"group": label, "n_samples": n, "n_site_found": found,
-                     "n_truly_safe": k, "share_truly_safe": k / n if n else float("nan"),
-                     "wilson95_lo": lo, "wilson95_hi": hi})
+        row = {"group": label, "n_samples": n, "n_site_found": found,
+               "n_truly_safe": k, "share_truly_safe": k / n if n else float("nan"),
+               "wilson95_lo": lo, "wilson95_hi": hi}
+        diverts = [_f(res.records[i]["metrics"].get("descent", {})
+                      .get("final_divert_m_from_initial_target")) for i in idx]
+        diverts = [d for d in diverts if math.isfinite(d)]
+        if diverts:  # descents: how far continuous retargeting moved the site in all
+            row["median_final_divert_from_initial_target_m"] = float(np.median(diverts))
+        rows.append(row)
     if groups == ["suite"]:
         colors = [plots.SENSOR_COLORS["camera"] if "camera" in lab else
                   plots.SENSOR_COLORS["lidar"] for lab in labels]
@@ -447,14 +470,20 @@ def figure_site_safety(res: StudyResults, out_dir: Path) -> FigureItem:
         colors = ["#8C8C8C"] * len(labels)
     key = "site_safety"
     fig = plots.plot_proportions(labels, ks, ns, ylabel="share of samples with a truly safe site",
-                                 title="Selected site truly safe", colors=colors)
+                                 title="Selected site truly safe" + (
+                                     "\n(final site of each descent)"
+                                     if _descent_indices(res) else ""), colors=colors)
     png = _save(fig, out_dir / f"{key}.png")
     csv = _write_csv(out_dir / f"{key}.csv", rows)
     by = "sensor suite" if groups == ["suite"] else (", ".join(groups) if groups else
                                                      "study (no suite or group swept)")
+    descent = bool(_descent_indices(res))
     caption = (f"Share of samples whose selected landing site is truly safe over the whole "
                f"lander footprint (ground truth), per {by}, with 95 % Wilson score intervals; "
-               f"labels give safe/total. A sample where no site was found counts as not safe "
+               f"labels give safe/total. "
+               + ("For a descent the site is the final one, chosen at the last step after "
+                  "continuous retargeting. " if descent else "")
+               + f"A sample where no site was found counts as not safe "
                f"({sum(r['n_site_found'] for r in rows)} of {sum(ns)} samples found a site). "
                f"Other swept parameters are pooled.")
     return FigureItem(key, "Selected site truly safe, per "
@@ -490,6 +519,336 @@ def figure_confusion(res: StudyResults, out_dir: Path) -> FigureItem | None:
                "share of the true class (each row sums to 100 %)."
                + (" The fused map is shown per sensor suite." if by_suite else ""))
     return FigureItem(key, "Confusion matrices per sensor", caption, png, csv)
+
+
+# --- descents -----------------------------------------------------------------------------------
+
+#: Most rows (groups) of the error-against-altitude figure; the CSV holds every group.
+MAX_DESCENT_ROWS = 6
+#: Rate metrics of a descent step row, with panel titles and y labels.
+_DESCENT_METRICS = (("missed_hazard_rate", "Missed-hazard rate", "truly unsafe cells called SAFE"),
+                    ("false_alarm_rate", "False-alarm rate", "truly safe cells called not SAFE"),
+                    ("certainty", "Certainty factor", "mean certainty over known cells"))
+
+
+def descent_steps(res: StudyResults, i: int) -> list[dict]:
+    """The per-step rows of a descent sample (``record["descent"]``, else ``descent.csv``);
+    empty for a single-frame sample."""
+    rec = res.records[i]
+    rows = rec.get("descent")
+    if isinstance(rows, list) and rows:
+        return [r for r in rows if isinstance(r, dict)]
+    f = res.sample_dir(rec["sample_id"]) / "descent.csv"
+    if f.is_file():
+        import pandas as pd
+
+        try:
+            df = pd.read_csv(f)
+        except (ValueError, OSError) as exc:
+            raise InputError("DIR", f"{f} is not a readable descent table ({exc})") from None
+        return df.to_dict("records")
+    return []
+
+
+def _descent_indices(res: StudyResults) -> list[int]:
+    return [i for i in range(len(res.records)) if descent_steps(res, i)]
+
+
+def _descent_split(res: StudyResults) -> list[str]:
+    """Keys that split descents into groups: the groups and any swept x parameter
+    (pooling descents at different sun elevations, say, would mix their errors)."""
+    roles = sweep_roles(res.params)
+    return [*roles.groups, *roles.x]
+
+
+def _altitude_axis(alts: Sequence[float]) -> str:
+    """Log x when the altitudes span a factor 3 or more (the final approach then gets
+    room), else linear."""
+    a = [v for v in alts if math.isfinite(v) and v > 0]
+    return "log" if a and max(a) / min(a) >= 3.0 else "linear"
+
+
+def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None:
+    """Missed-hazard and false-alarm rates and certainty per sensor against altitude
+    during the descents, pooled over samples (mean and range), one row per group."""
+    idx = _descent_indices(res)
+    if not idx:
+        return None
+    split = _descent_split(res)
+    keys = {i: tuple(res.params[k][i] for k in split) for i in idx}
+    combos = sorted(set(keys.values()), key=str)
+    series = _sensors_in(res) + ["fused"]
+    rows, panels, all_alts = [], [], []
+    for ci, combo in enumerate(combos):
+        ids = [i for i in idx if keys[i] == combo]
+        steps = {i: descent_steps(res, i) for i in ids}
+        for metric, title, ylabel in _DESCENT_METRICS:
+            curves = []
+            for s in series:
+                per_alt: dict[float, list[float]] = {}
+                for i in ids:
+                    for st in steps[i]:
+                        v = _f(st.get(f"{s}.{metric}"))
+                        # a sensor that saw nothing has no rate (NaN) and no certainty
+                        # (the pipeline writes 0 there): no point, not a zero
+                        if metric == "certainty" and not _f(st.get(f"{s}.coverage")) > 0:
+                            continue
+                        if math.isfinite(v):
+                            per_alt.setdefault(round(_f(st.get("altitude_m")), 6), []).append(v)
+                if not per_alt:
+                    continue
+                alts = sorted(per_alt, reverse=True)
+                all_alts += alts
+                mean = [float(np.mean(per_alt[a])) for a in alts]
+                lo = [min(per_alt[a]) for a in alts]
+                hi = [max(per_alt[a]) for a in alts]
+                for a, m, a_lo, a_hi in zip(alts, mean, lo, hi, strict=True):
+                    row = {"altitude_m": a, "sensor": s, "metric": metric, "mean": m,
+                           "sample_min": a_lo, "sample_max": a_hi,
+                           "n_samples": len(per_alt[a]), "n_descents": len(ids)}
+                    row.update(dict(zip(split, combo, strict=True)))
+                    rows.append(row)
+                if ci >= MAX_DESCENT_ROWS:
+                    continue
+                band = any(h != lw for lw, h in zip(lo, hi, strict=True))
+                # fused wide and underneath: it often equals one sensor's curve
+                fused = s == "fused"
+                curves.append(plots.Curve(label=s, x=np.array(alts), y=np.array(mean),
+                                          sensor=s, lo=np.array(lo) if band else None,
+                                          hi=np.array(hi) if band else None,
+                                          linewidth=2.8 if fused else None,
+                                          zorder=1.8 if fused else None,
+                                          marker="s" if fused else "o"))
+            if ci < MAX_DESCENT_ROWS:
+                t = title if not split else f"{title}\n{_group_label(split, combo)}"
+                panels.append(plots.CurvePanel(title=t, ylabel=ylabel, curves=curves,
+                                               ylim=(-0.02, 1.02)))
+    if not rows:
+        return None
+    key = "descent_errors_vs_altitude"
+    xscale = _altitude_axis(all_alts)
+    fig = plots.plot_curve_panels(panels, xlabel="Altitude above terrain (m)", ncols=3,
+                                  xscale=xscale, invert_x=True,
+                                  title="Error against altitude during descent")
+    png = _save(fig, out_dir / f"{key}.png")
+    csv = _write_csv(out_dir / f"{key}.csv", rows)
+    n_shown = min(len(combos), MAX_DESCENT_ROWS)
+    caption = (f"Each step of every descent ({len(idx)} descents) scores each sensor's T-hazard "
+               f"map and the F-hazard map against ground truth, as the spacecraft comes down "
+               f"(altitude decreases to the right{', log scale' if xscale == 'log' else ''}). "
+               f"Missed-hazard rate: share of truly unsafe cells classified SAFE; false-alarm "
+               f"rate: share of truly safe cells classified not SAFE (UNKNOWN cells excluded); "
+               f"right: each sensor's certainty factor (fused: mean B, eq. 7) over its known "
+               f"cells, from the paper's distance rules (Table II). Lines are the mean over "
+               f"descents of the per-step rates at each altitude, shaded bands the range over "
+               f"descents; no point where a sensor saw nothing (e.g. the radar below its "
+               f"minimum range)."
+               + (f" One row per {', '.join(split)}" + (
+                   f" ({n_shown} of {len(combos)} shown; the CSV holds all)"
+                   if n_shown < len(combos) else "") + "." if split else "")
+               + " The numbers are the samples' descent.csv tables.")
+    return FigureItem(key, "Error against altitude during descent", caption, png, csv)
+
+
+def _square_view(xs: Sequence[float], ys: Sequence[float], margin_frac: float = 0.08,
+                 min_side_m: float = 10.0) -> tuple[float, float, float, float]:
+    """A square window (xmin, xmax, ymin, ymax) around the points, with a margin."""
+    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
+    side = max(x1 - x0, y1 - y0, min_side_m) * (1 + 2 * margin_frac)
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    return (cx - side / 2, cx + side / 2, cy - side / 2, cy + side / 2)
+
+
+def _known_bounds(grid, unknown: np.ndarray) -> tuple[float, float, float, float] | None:
+    """Outer edges (xmin, ymin, xmax, ymax) of the known cells of a map; None if none."""
+    known = ~np.asarray(unknown, bool)
+    if not known.any():
+        return None
+    r = np.flatnonzero(known.any(axis=1))
+    c = np.flatnonzero(known.any(axis=0))
+    cs = grid.cell_size_m
+    return (grid.origin_x_m + c[0] * cs, grid.origin_y_m - (r[-1] + 1) * cs,
+            grid.origin_x_m + (c[-1] + 1) * cs, grid.origin_y_m - r[0] * cs)
+
+
+def choose_descents(res: StudyResults, max_samples: int = 6) -> list[int]:
+    """Descents to draw as trajectories: taken in turn from each group, first ones first."""
+    idx = _descent_indices(res)
+    split = _descent_split(res)
+    by: dict[tuple, list[int]] = {}
+    for i in idx:
+        by.setdefault(tuple(res.params[k][i] for k in split), []).append(i)
+    queues = [by[k] for k in sorted(by, key=str)]
+    out: list[int] = []
+    while len(out) < max_samples and any(queues):
+        for q in queues:
+            if q and len(out) < max_samples:
+                out.append(q.pop(0))
+    return sorted(out)
+
+
+def figure_descent_tracks(res: StudyResults, out_dir: Path, max_samples: int = 6
+                          ) -> FigureItem | None:
+    """The site selected at every step of the descents over the final F-hazard map."""
+    from scenes.exr import read_exr
+    from scenes.grid import GeoGrid
+
+    idx = _descent_indices(res)
+    if not idx:
+        return None
+    split = _descent_split(res)
+    shown = choose_descents(res, max_samples)
+    rows, panels = [], []
+    n_safe = n_found = 0
+    for i in idx:
+        rec = res.records[i]
+        steps = descent_steps(res, i)
+        cfg = rec.get("config", {})
+        tx = _f(cfg.get("site", {}).get("target_x_m", steps[0].get("target_x_m")))
+        ty = _f(cfg.get("site", {}).get("target_y_m", steps[0].get("target_y_m")))
+        last = steps[-1]
+        found = _truthy(last.get("site.found"))
+        safe = _truthy(last.get("site.truly_safe")) if found else None
+        n_found += bool(found)
+        n_safe += bool(safe)
+        for st in steps:
+            ok = _truthy(st.get("site.found"))
+            row = {"sample_id": rec["sample_id"], **{k: res.params[k][i] for k in split},
+                   "step": int(_f(st.get("step"))), "t_s": _f(st.get("t_s")),
+                   "altitude_m": _f(st.get("altitude_m")), "nadir_x_m": _f(st.get("x_m")),
+                   "nadir_y_m": _f(st.get("y_m")), "target_x_m": _f(st.get("target_x_m")),
+                   "target_y_m": _f(st.get("target_y_m")), "site_found": ok,
+                   "site_x_m": _f(st.get("site.x_m")) if ok else float("nan"),
+                   "site_y_m": _f(st.get("site.y_m")) if ok else float("nan"),
+                   "site_truly_safe": _truthy(st.get("site.truly_safe")) if ok else False,
+                   "initial_target_x_m": tx, "initial_target_y_m": ty,
+                   "shown": i in shown}
+            rows.append(row)
+        if i not in shown:
+            continue
+        mine = [r for r in rows if r["sample_id"] == rec["sample_id"]]
+        sx = np.array([r["site_x_m"] for r in mine])
+        sy = np.array([r["site_y_m"] for r in mine])
+        nx = np.array([r["nadir_x_m"] for r in mine])
+        ny = np.array([r["nadir_y_m"] for r in mine])
+        pts_x = [tx, *sx[np.isfinite(sx)]]
+        pts_y = [ty, *sy[np.isfinite(sy)]]
+        bg = None
+        foot = _f(cfg.get("lander", {}).get("footprint_m", 4.0))
+        fused = res.sample_dir(rec["sample_id"]) / "fused.exr"
+        if fused.is_file():
+            ch, meta = read_exr(fused)
+            g = GeoGrid.from_dict(meta["grid"])
+            unk = ch.get("unknown", np.zeros_like(ch["H"])) > 0.5
+            bg = plots.MapPanel("final F-hazard", ch["H"], kind="hazard", unknown=unk,
+                                extent=_extent(g))
+        # zoomed on the track: retargeting moves the site by metres, the map spans hundreds
+        view = _square_view(pts_x, pts_y, margin_frac=0.15, min_side_m=max(12.0, 6 * foot))
+        label = _group_label(split, tuple(res.params[k][i] for k in split)) if split else ""
+        verdict = {True: "final site truly safe", False: "final site NOT safe",
+                   None: "no final site"}[safe]
+        panels.append(plots.TrackPanel(
+            title=f"{rec['sample_id']}" + (f" ({label})" if label else "") + f"\n{verdict}",
+            site_x_m=sx, site_y_m=sy, altitude_m=np.array([r["altitude_m"] for r in mine]),
+            target_xy_m=(tx, ty), final_truly_safe=safe, footprint_m=foot, background=bg,
+            view=view, nadir_x_m=nx, nadir_y_m=ny))
+    key = "descent_tracks"
+    fig = plots.plot_track_panels(panels,
+                                  title="Descent trajectories: site selected at each step")
+    png = _save(fig, out_dir / f"{key}.png")
+    csv = _write_csv(out_dir / f"{key}.csv", rows)
+    caption = (f"Continuous retargeting during the descent: the landing site selected at each "
+               f"step (dots coloured by the altitude of that step, joined in step order), the "
+               f"initial target (blue cross) and the final site with the lander footprint ring "
+               f"(green circle: truly safe over the whole footprint; vermillion cross: not). The "
+               f"background is the sample's final F-hazard map (the last step's fused.exr; "
+               f"UNKNOWN in dark red, pale blue outside the map), zoomed onto the track. "
+               f"{n_safe} of "
+               f"{len(idx)} descents ended on a truly safe site ({n_found} found a site at the "
+               f"last step). Shown: {len(shown)} of {len(idx)} descents"
+               + (f", taken in turn from each {', '.join(split)}" if split else "")
+               + "; the CSV holds every step of every descent.")
+    return FigureItem(key, "Descent trajectories", caption, png, csv)
+
+
+def _truthy(v) -> bool:
+    """A boolean from JSON (True/False), pandas (numpy bool) or CSV text ("True")."""
+    if isinstance(v, str):
+        return v.strip().lower() in ("true", "1")
+    try:
+        return bool(v) and not (isinstance(v, float) and math.isnan(v))
+    except (TypeError, ValueError):
+        return False
+
+
+# --- error rates per group (no swept x parameter) -----------------------------------------------
+
+
+def figure_error_bars(res: StudyResults, out_dir: Path) -> FigureItem | None:
+    """Missed-hazard and false-alarm rates per sensor and fused, per group, pooled over
+    samples by cell counts, with 95 % Wilson intervals (studies without an x axis)."""
+    roles = sweep_roles(res.params)
+    if roles.x:
+        return None
+    groups = list(roles.groups)
+    gkeys = _group_keys(res, groups)
+    series = _sensors_in(res) + ["fused"]
+    distinct = sorted(set(gkeys), key=str)
+    defs = (("missed_hazard_rate", "n_truly_unsafe", "Missed-hazard rate",
+             "share of truly unsafe cells called SAFE"),
+            ("false_alarm_rate", "n_truly_safe", "False-alarm rate",
+             "share of truly safe cells called not SAFE"))
+    labels = [_group_label(groups, g) if groups else
+              ("+".join(res.study.get("config", {}).get("suite", [])) or "all samples")
+              for g in distinct]
+    rows, panels = [], []
+    for metric, count_key, title, ylabel in defs:
+        k = np.zeros((len(distinct), len(series)), np.int64)
+        n = np.zeros_like(k)
+        for gi, g in enumerate(distinct):
+            for si, s in enumerate(series):
+                ms = [res.records[i]["metrics"][s] for i in range(len(res.records))
+                      if gkeys[i] == g and s in res.records[i]["metrics"]]
+                pairs = [(_f(m.get(metric)), int(m.get(count_key, 0) or 0)) for m in ms]
+                pairs = [(r, c) for r, c in pairs if c > 0 and math.isfinite(r)]
+                if not ms:
+                    continue
+                k[gi, si] = sum(round(r * c) for r, c in pairs)
+                n[gi, si] = sum(c for _, c in pairs)
+                lo, hi = wilson_interval(int(k[gi, si]), int(n[gi, si]))
+                per = [r for r, _ in pairs]
+                rows.append({"group": labels[gi], "sensor": s, "metric": metric,
+                             "errors": int(k[gi, si]), "cells": int(n[gi, si]),
+                             "rate": k[gi, si] / n[gi, si] if n[gi, si] else float("nan"),
+                             "wilson95_lo": lo, "wilson95_hi": hi, "n_samples": len(ms),
+                             "n_samples_scored": len(pairs),
+                             "sample_min": min(per) if per else float("nan"),
+                             "sample_max": max(per) if per else float("nan")})
+        panels.append(plots.RateBarPanel(title, ylabel, k, n))
+    if not rows or not any(p.cells.any() for p in panels):
+        return None
+    descent = bool(_descent_indices(res))
+    key = "error_rates_per_group"
+    what = "suite" if groups == ["suite"] else ("group" if groups else "")
+    fig = plots.plot_rate_bars(panels, labels, series,
+                               title="Hazard-map error against ground truth, "
+                               + (f"per {what}" if what else "all samples pooled")
+                               + (" (final step of each descent)" if descent else ""))
+    png = _save(fig, out_dir / f"{key}.png")
+    csv = _write_csv(out_dir / f"{key}.csv", rows)
+    caption = ("Cell-level errors of each sensor's T-hazard map and of the F-hazard map against "
+               "ground truth" + (" at the final step of each descent" if descent else "")
+               + (", per " + ", ".join(groups) if groups else
+                  ", over the whole study (only replicates swept)")
+               + ", pooled over its samples by cell counts (sum of errors / sum of cells; "
+                 f"{len(res.records)} samples; other swept parameters "
+                 f"({', '.join(roles.replicates) or 'none'}) are pooled). Error bars are 95 % "
+                 "Wilson score intervals on those pooled counts: they treat cells as "
+                 "independent, which neighbouring cells of one map are not, so they understate "
+                 "the sample-to-sample spread (the CSV gives the per-sample range). A sensor "
+                 "not in a suite, or that saw no scored cell, has no bar.")
+    return FigureItem(key, f"Error rates per {what}" if what else "Error rates, all samples",
+                      caption, png, csv)
 
 
 # --- sample panels ---------------------------------------------------------------------------
@@ -569,6 +928,21 @@ def _site_markers(rec: dict) -> list:
     return marks
 
 
+def _zoom_view(grid, unknown: np.ndarray, marks: Sequence, min_share: float = 0.5
+               ) -> tuple[float, float, float, float] | None:
+    """Axes limits around the known cells and markers of a map whose known part is less
+    than ``min_share`` of its width or height; None when the whole map reads fine."""
+    kb = _known_bounds(grid, unknown)
+    if kb is None:
+        return None
+    if (kb[2] - kb[0] >= min_share * grid.width_m
+            and kb[3] - kb[1] >= min_share * grid.height_m):
+        return None
+    xs = [kb[0], kb[2], *[m.x_m for m in marks]]
+    ys = [kb[1], kb[3], *[m.y_m for m in marks]]
+    return _square_view(xs, ys, margin_frac=0.1, min_side_m=4 * grid.cell_size_m)
+
+
 def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     """Paper Figs. 3 and 11-13 for one sample: image, T-hazard maps, F-hazard, truth."""
     from hazard.maps import HazardMap
@@ -601,21 +975,26 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
         hm = HazardMap.read(f)
         # the camera map stays in image space until fusion places it (no world extent)
         image_space = hm.metadata.get("frame") == "image"
-        panels.append(plots.MapPanel(f"{s} T-hazard" + (" (image)" if image_space else ""),
+        blind = bool(np.all(hm.unknown))
+        panels.append(plots.MapPanel(f"{s} T-hazard" + (" (image)" if image_space else "")
+                                     + ("\n(saw nothing)" if blind else ""),
                                      hm.value, kind="hazard", unknown=hm.unknown,
                                      extent=None if image_space else _extent(hm.grid)))
         rows.append(_summary(f"{s} T-hazard", f.name, "T", hm.value, hm.unknown, hm.grid))
     suite = "+".join(sensors)
+    view = None
     if (sdir / "fused.exr").is_file():
         ch, meta = read_exr(sdir / "fused.exr")
         g = GeoGrid.from_dict(meta["grid"])
         unk = ch.get("unknown", np.zeros_like(ch["H"])) > 0.5
+        view = _zoom_view(g, unk, marks)
         panels.append(plots.MapPanel("F-hazard", ch["H"], kind="hazard", unknown=unk,
-                                     extent=_extent(g), markers=marks))
+                                     extent=_extent(g), markers=marks, view=view))
         rows.append(_summary("F-hazard", "fused.exr", "H", ch["H"], unk, g))
         if "B" in ch:
             panels.append(plots.MapPanel("certainty B", ch["B"], kind="certainty",
-                                         unknown=unk, extent=_extent(g), markers=marks))
+                                         unknown=unk, extent=_extent(g), markers=marks,
+                                         view=view))
             rows.append(_summary("certainty B", "fused.exr", "B", ch["B"], unk, g))
     else:
         missing.append("fused.exr")
@@ -624,12 +1003,12 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
         g = GeoGrid.from_dict(meta["grid"])
         unk = ch.get("unknown", np.zeros_like(ch["T"])) > 0.5
         panels.append(plots.MapPanel("ground truth hazard", ch["T"], kind="hazard", unknown=unk,
-                                     extent=_extent(g), markers=marks))
+                                     extent=_extent(g), markers=marks, view=view))
         rows.append(_summary("ground truth hazard", "truth.exr", "T", ch["T"], unk, g))
         if "safe" in ch:
             panels.append(plots.MapPanel("ground truth: lander-safe", ch["safe"] > 0.5,
                                          kind="safe", unknown=unk, extent=_extent(g),
-                                         markers=marks))
+                                         markers=marks, view=view))
             rows.append(_summary("ground truth safe", "truth.exr", "safe", ch["safe"], unk, g))
     else:
         missing.append("truth.exr")
@@ -644,13 +1023,25 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
         "" if "suite" in res.params else f"; suite {suite}"))
     png = _save(fig, out_dir / f"{key}.png")
     csv = _write_csv(out_dir / f"{key}.csv", rows)
+    desc = rec["metrics"].get("descent")
     if site.get("found"):
+        if isinstance(desc, dict):  # divert_m of a descent is from the last step's target
+            d_txt = (f"{_f(desc.get('final_divert_m_from_initial_target')):.1f} m from the "
+                     f"initial target (blue cross; {_f(site.get('divert_m')):.1f} m at the last "
+                     f"retargeting)")
+        else:
+            d_txt = f"{_f(site.get('divert_m')):.1f} m from the target (blue cross)"
         s_txt = (f"The selected site (orange ring: lander footprint) is at "
-                 f"({_f(site.get('x_m')):.1f}, {_f(site.get('y_m')):.1f}) m, "
-                 f"{_f(site.get('divert_m')):.1f} m from the target (blue cross), and is "
+                 f"({_f(site.get('x_m')):.1f}, {_f(site.get('y_m')):.1f}) m, {d_txt}, and is "
                  f"{'truly safe' if site.get('truly_safe') else 'NOT truly safe'}.")
     else:
         s_txt = f"No site was found ({site.get('reason') or 'no reason recorded'})."
+    if isinstance(desc, dict):
+        s_txt = (f"These are the products of the final step of a {desc.get('n_steps', '?')}-step "
+                 f"descent. " + s_txt)
+    if view is not None:
+        s_txt += (" The fused and truth panels are zoomed onto the known part of the F-hazard "
+                  "map (the fused grid spans every sensor's grid, known or not).")
     caption = ("In the style of the paper's Figs. 3 and 11-13: the camera image, each sensor's "
                "T-hazard map and the F-hazard map in the paper's gray scale (0 black = unsafe, "
                "255 light = safe), the fused certainty B (eq. 7), and the ground truth on the "
@@ -688,6 +1079,35 @@ def _terrain_elevation(rec: dict, sdir: Path):
     raise InputError("terrain", "no terrain DEM and no lidar_elevation.tif for the 3-D view")
 
 
+def _crop_dem_to_known(z: np.ndarray, zgrid, hgrid, unknown: np.ndarray, points: Sequence,
+                       context: float = 1.0):
+    """Cut the DEM to a square window around the known fused cells (and ``points``),
+    ``context`` times their extent on each side, when that is less than half the DEM.
+
+    Returns ``(z, grid, cropped)``.
+    """
+    from scenes.grid import GeoGrid
+
+    kb = _known_bounds(hgrid, unknown)
+    if kb is None:
+        return z, zgrid, False
+    xs = [kb[0], kb[2], *[p[0] for p in points]]
+    ys = [kb[1], kb[3], *[p[1] for p in points]]
+    side = max(max(xs) - min(xs), max(ys) - min(ys)) * (1 + 2 * context)
+    if side >= 0.5 * min(zgrid.width_m, zgrid.height_m):
+        return z, zgrid, False
+    cx, cy = 0.5 * (min(xs) + max(xs)), 0.5 * (min(ys) + max(ys))
+    cs = zgrid.cell_size_m
+    c0 = max(0, int(np.floor((cx - side / 2 - zgrid.origin_x_m) / cs)))
+    c1 = min(zgrid.cols, int(np.ceil((cx + side / 2 - zgrid.origin_x_m) / cs)))
+    r0 = max(0, int(np.floor((zgrid.origin_y_m - (cy + side / 2)) / cs)))
+    r1 = min(zgrid.rows, int(np.ceil((zgrid.origin_y_m - (cy - side / 2)) / cs)))
+    if r1 - r0 < 2 or c1 - c0 < 2:
+        return z, zgrid, False
+    g = GeoGrid(zgrid.origin_x_m + c0 * cs, zgrid.origin_y_m - r0 * cs, cs, r1 - r0, c1 - c0)
+    return np.asarray(z)[r0:r1, c0:c1], g, True
+
+
 def figure_view3d(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     """The terrain in 3-D, coloured by the F-hazard, with the selected site and target."""
     from scenes.exr import read_exr
@@ -711,9 +1131,11 @@ def figure_view3d(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     scfg = rec.get("config", {}).get("site", {})
     target_xy = (_f(scfg.get("target_x_m", 0.0)), _f(scfg.get("target_y_m", 0.0)))
     foot = _f(rec.get("config", {}).get("lander", {}).get("footprint_m", 4.0))
-    view = terrain_view_data(z, zgrid, ch["H"], ch.get("unknown", np.zeros_like(ch["H"])) > 0.5,
-                             hgrid, site_xy_m=site_xy, target_xy_m=target_xy,
-                             footprint_m=foot)
+    unknown = ch.get("unknown", np.zeros_like(ch["H"])) > 0.5
+    z, zgrid, cropped = _crop_dem_to_known(z, zgrid, hgrid, unknown,
+                                           [p for p in (site_xy, target_xy) if p is not None])
+    view = terrain_view_data(z, zgrid, ch["H"], unknown, hgrid, site_xy_m=site_xy,
+                             target_xy_m=target_xy, footprint_m=foot)
     rows = {"x_m": view.x_m.ravel(), "y_m": view.y_m.ravel(), "z_m": view.z_m.ravel(),
             "f_hazard": view.hazard.ravel()}
     import pandas as pd
@@ -728,7 +1150,10 @@ def figure_view3d(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
                f"coloured by the F-hazard in the paper's gray scale (black unsafe, light safe); "
                f"dark red where the fused map is UNKNOWN or does not reach. Orange: the "
                f"selected site (ring = {foot:g} m lander footprint); blue: the original target. "
-               f"The CSV holds the drawn vertices and their F-hazard.")
+               + ("The terrain is cut to a window around the known part of the F-hazard map "
+                  "(a small part of the terrain at the final step of a low descent). "
+                  if cropped else "")
+               + "The CSV holds the drawn vertices and their F-hazard.")
     if not ok:
         return FigureItem(key, title, caption, None, csv, note=why)
     return FigureItem(key, title, caption, png, csv)
@@ -883,6 +1308,10 @@ def build_report(root: str | os.PathLike, max_panels: int = 3, view3d: bool = Tr
     figures: list[FigureItem] = []
     for x in roles.x:
         figures.append(figure_error_curves(res, x, out_dir))
+    for optional in (figure_descent_errors, figure_descent_tracks, figure_error_bars):
+        item = optional(res, out_dir)
+        if item is not None:
+            figures.append(item)
     shadow = figure_shadow(res, out_dir)
     if shadow is not None:
         figures.append(shadow)

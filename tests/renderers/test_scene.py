@@ -126,7 +126,9 @@ def test_reflectance_registry(variant, monkeypatch):
     from renderers.camera import CameraModel, RenderSettings, render_radiance
     from renderers.scene import build_scene
 
-    assert reflectance.available_reflectances() == ("lambert",)
+    assert reflectance.available_reflectances() == ("hapke", "lambert", "lommel-seeliger",
+                                                    "lunar-lambert")
+    monkeypatch.delitem(reflectance._REGISTRY, "hapke")  # a model without an implementation
     with pytest.raises(InputError, match="reflectance"):
         build_scene(flat(8), Sun(), Surface(reflectance="hapke"))
     # a plug-in registered by name is used without touching callers

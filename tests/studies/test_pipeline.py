@@ -21,7 +21,7 @@ TINY_DESCENT = {
                 "radar": {"beams": 4, "subrays": 64}},
     "site": {"target_x_m": 5.0, "target_y_m": -5.0},
     "descent": {"start_altitude_m": 130.0, "end_altitude_m": 55.0, "descent_rate_m_s": 25.0,
-                "time_step_s": 1.0, "drift_x_m_s": 1.0},
+                "time_step_s": 1.0, "drift_x_m_s": 1.0, "max_lateral_speed_m_s": 0.0},
 }
 
 
@@ -30,6 +30,14 @@ def test_descent_altitudes_closed_form():
                       time_step_s=3)
     # 120 m per step: 1000, 880, ..., 160 (8 steps) then the end altitude
     assert d.altitudes_m() == [1000.0 - 120.0 * k for k in range(8)] + [60.0]
+
+
+def test_steer_closed_form():
+    from studies.pipeline import steer
+
+    # 3-4-5 triangle: 2 m along the way to (3, 4) is (1.2, 1.6); within reach: the target
+    assert steer((0.0, 0.0), (3.0, 4.0), 2.0) == pytest.approx((1.2, 1.6))
+    assert steer((1.0, 1.0), (2.0, 2.0), 5.0) == (2.0, 2.0)
 
 
 def test_descent_record_and_retargeting(tmp_path, variant):

@@ -144,6 +144,8 @@ def test_report_files_and_last_line(report, study_dir):
                  "confusion"):
         assert (rep / f"{stem}.png").stat().st_size > 0
         assert len(pd.read_csv(rep / f"{stem}.csv")) > 0
+    # single frames with a swept x axis: no descent figures, no per-group error bars
+    assert not list(rep.glob("descent_*")) and not list(rep.glob("error_rates_per_group*"))
 
 
 def _truth_and_fused(sdir: Path):

@@ -139,3 +139,86 @@ def test_map_panel_kinds_and_bad_kind(tmp_path):
     _png(fig, tmp_path)
     with pytest.raises(InputError, match="kind"):
         plots.plot_map_panels([plots.MapPanel("x", np.zeros((2, 2)), kind="nope")])
+
+
+def test_rate_bars_heights_wilson_bars_and_absent_series(tmp_path):
+    # Wilson 95 % by hand (z = 1.96): 3/10 -> (0.1078, 0.6032); 5/20 -> p = 0.25,
+    # centre (0.25 + 0.09604) / 1.19207 = 0.29028, half 1.96 * 0.10852 / 1.19207 = 0.17842
+    # -> (0.1119, 0.4687); 0/8 -> centre = half = (1.96^2 / 16) / (1 + 1.96^2 / 8) = 0.1622.
+    panel = plots.RateBarPanel("Missed-hazard rate", "rate",
+                               errors=np.array([[3, 0], [0, 5]]),
+                               cells=np.array([[10, 0], [8, 20]]))
+    fig = plots.plot_rate_bars([panel], ["camera+lidar", "lidar"], ["camera", "fused"])
+    ax = fig.axes[0]
+    bars = sorted((round(p.get_x() + p.get_width() / 2, 6), p.get_height())
+                  for p in ax.patches)
+    assert [h for _, h in bars] == pytest.approx([0.3, 0.0, 0.25])  # no bar for 0 cells
+    cols = [to_rgb(p.get_facecolor()) for p in sorted(ax.patches, key=lambda p: p.get_x())]
+    assert cols == [to_rgb(plots.SENSOR_COLORS["camera"]), to_rgb(plots.SENSOR_COLORS["camera"]),
+                    to_rgb(plots.SENSOR_COLORS["fused"])]
+    segs = sorted((float(s[:, 1].min()), float(s[:, 1].max()))
+                  for c in ax.containers if isinstance(c, ErrorbarContainer)
+                  for s in c.lines[2][0].get_segments())
+    assert segs[0] == pytest.approx((0.0, 0.3244), abs=1e-4)
+    assert segs[1] == pytest.approx((0.1078, 0.6032), abs=1e-4)
+    assert segs[2] == pytest.approx((0.1119, 0.4687), abs=1e-4)
+    # the lone bar of group 0 sits on its tick; group 1's two bars straddle theirs
+    assert bars[0][0] == pytest.approx(0.0)
+    assert bars[1][0] + bars[2][0] == pytest.approx(2.0)
+    _png(fig, tmp_path)
+    with pytest.raises(InputError, match="errors"):
+        plots.plot_rate_bars([plots.RateBarPanel("x", "y", np.array([[5]]), np.array([[4]]))],
+                             ["a"], ["fused"])
+    with pytest.raises(InputError, match="errors"):
+        plots.plot_rate_bars([panel], ["a"], ["camera", "fused"])
+
+
+def test_curve_panels_log_inverted_axis_and_rows(tmp_path):
+    x = np.array([1000.0, 500.0, 60.0])
+    panels = [plots.CurvePanel(f"p{k}", "rate", [plots.Curve("lidar", x, x / 1000.0,
+                                                             sensor="lidar", linewidth=3.0,
+                                                             zorder=1.5)])
+              for k in range(4)]
+    fig = plots.plot_curve_panels(panels, xlabel="Altitude (m)", ncols=3, xscale="log",
+                                  invert_x=True)
+    visible = [a for a in fig.axes if a.get_visible()]
+    assert len(fig.axes) == 6 and len(visible) == 4  # 2 rows of 3, two left empty
+    ax = visible[0]
+    assert ax.get_xscale() == "log"
+    lo, hi = ax.get_xlim()
+    assert lo > hi  # decreasing to the right
+    assert ax.lines[0].get_linewidth() == 3.0 and ax.lines[0].get_zorder() == 1.5
+    _png(fig, tmp_path)
+    labels = {t.get_text() for t in ax.get_xticklabels()}
+    assert {"100", "200", "500", "1000"} <= labels  # plain numbers, not 10^2
+    with pytest.raises(InputError, match="xscale"):
+        plots.plot_curve_panels(panels, xlabel="x", xscale="symlog")
+
+
+def test_track_panels_mark_final_site_by_truth(tmp_path):
+    from scenes.grid import GeoGrid
+
+    g = GeoGrid.centered(20, 20, 1.0)
+    xmin, ymin, xmax, ymax = g.bounds
+    bg = plots.MapPanel("F", np.full((20, 20), 255.0), kind="hazard",
+                        extent=(xmin, xmax, ymin, ymax))
+    safe = plots.TrackPanel("a", np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0, 2.0]),
+                            np.array([300.0, 200.0, 100.0]), (0.0, 0.0), True,
+                            background=bg, view=(-5.0, 5.0, -5.0, 5.0))
+    unsafe = plots.TrackPanel("b", np.array([np.nan, 3.0]), np.array([np.nan, -3.0]),
+                              np.array([300.0, 100.0]), (1.0, 1.0), False,
+                              nadir_x_m=np.array([0.0, 2.0]), nadir_y_m=np.array([0.0, 0.0]))
+    fig = plots.plot_track_panels([safe, unsafe])
+    a, b = fig.axes[:2]
+    assert a.get_xlim() == (-5.0, 5.0)
+    assert len(a.collections[0].get_offsets()) == 3
+    assert len(b.collections[0].get_offsets()) == 1  # the step without a site is skipped
+    assert b.collections[0].get_array().tolist() == [100.0]  # coloured by altitude
+    final_a = [ln for ln in a.lines if ln.get_marker() == "o"]
+    final_b = [ln for ln in b.lines if ln.get_marker() == "X"]
+    assert to_rgb(final_a[-1].get_color()) == to_rgb(plots.SAFE_SITE_COLOR)
+    assert to_rgb(final_b[-1].get_color()) == to_rgb(plots.UNSAFE_SITE_COLOR)
+    assert list(final_b[-1].get_xdata()) == [3.0]
+    assert [ln for ln in b.lines if ln.get_marker() == "^"]  # the drifting nadir track
+    assert not [ln for ln in a.lines if ln.get_marker() == "^"]
+    _png(fig, tmp_path)

@@ -1,0 +1,254 @@
+"""``landsight report`` on a real (tiny) descent study: suite x landing target, pooled.
+
+The numbers behind the descent figures are recomputed here from the samples'
+``descent.csv`` tables, the EXR maps of the final step and the terrain's own ground
+truth, never from the report's code.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from scenes.exr import read_exr
+from scenes.grid import GeoGrid
+
+Z95 = 1.959963984540054
+SUITES = ("camera+lidar+radar", "lidar+radar")
+SENSORS = ("camera", "lidar", "radar", "fused")
+
+
+#: tests/studies/test_pipeline.py's TINY_DESCENT with three steps, swept over suite x target:
+#: only pooled parameters (a group and a replicate). 105, 80, 55 m: the radar (minimum
+#: range 100 m) sees the first step only.
+TINY_DESCENT = {
+    "name": "tiny-descent-report", "seed": 3,
+    "terrain": {"kind": "default", "size_cells": 96, "cell_size_m": 0.5},
+    "sensors": {"camera": {"resolution_px": 48, "spp": 1, "fov_deg": 50.0},
+                "lidar": {"beams": 24, "subrays": 4, "fov_deg": 30.0},
+                "radar": {"beams": 4, "subrays": 64}},
+    "site": {"target_x_m": 5.0, "target_y_m": -5.0},
+    "descent": {"start_altitude_m": 105.0, "end_altitude_m": 55.0, "descent_rate_m_s": 25.0,
+                "time_step_s": 1.0, "drift_x_m_s": 1.0,
+                "max_lateral_speed_m_s": 0.0},
+    "sweep": {"suite": [["camera", "lidar", "radar"], ["lidar", "radar"]],
+              "site.target_x_m": [-6.0, 6.0]},
+}
+
+
+@pytest.fixture(scope="module")
+def descent_dir(tmp_path_factory) -> Path:
+    from studies.config import parse_study
+    from studies.report import build_report
+    from studies.runner import run_study_inline
+
+    out = tmp_path_factory.mktemp("descent-report") / "study"
+    summary = run_study_inline(parse_study(TINY_DESCENT), out, threads=2)
+    assert summary.done == 4, summary.failures
+    build_report(out, max_panels=1, view3d=False)
+    return out
+
+
+def _samples(d: Path) -> list[tuple[dict, pd.DataFrame, Path]]:
+    out = []
+    for sdir in sorted((d / "samples").iterdir()):
+        rec = json.loads((sdir / "record.json").read_text())
+        out.append((rec, pd.read_csv(sdir / "descent.csv"), sdir))
+    return out
+
+
+def _suite(rec: dict) -> str:
+    return "+".join(rec["overrides"]["suite"])
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    p = k / n
+    den = 1 + Z95 * Z95 / n
+    centre = (p + Z95 * Z95 / (2 * n)) / den
+    half = Z95 * math.sqrt(p * (1 - p) / n + Z95 * Z95 / (4 * n * n)) / den
+    return centre - half, centre + half
+
+
+def test_error_against_altitude_is_the_descent_tables(descent_dir):
+    fig = pd.read_csv(descent_dir / "report" / "descent_errors_vs_altitude.csv")
+    samples = _samples(descent_dir)
+    n_checked = 0
+    for suite in SUITES:
+        tables = [t for r, t, _ in samples if _suite(r) == suite]
+        assert len(tables) == 2
+        for s in SENSORS:
+            if f"{s}.certainty" not in tables[0]:
+                assert fig[(fig["suite"] == suite) & (fig["sensor"] == s)].empty
+                continue
+            for metric in ("missed_hazard_rate", "false_alarm_rate", "certainty"):
+                for alt in (105.0, 80.0, 55.0):
+                    vals = []
+                    for t in tables:
+                        row = t[t["altitude_m"] == alt].iloc[0]
+                        v = row[f"{s}.{metric}"]
+                        # no value where the sensor saw nothing
+                        if np.isfinite(v) and row[f"{s}.coverage"] > 0:
+                            vals.append(v)
+                    got = fig[(fig["suite"] == suite) & (fig["sensor"] == s)
+                              & (fig["metric"] == metric) & (fig["altitude_m"] == alt)]
+                    if not vals:
+                        assert got.empty, (suite, s, metric, alt)
+                        continue
+                    got = got.iloc[0]
+                    assert got["mean"] == pytest.approx(sum(vals) / len(vals))
+                    assert got["sample_min"] == pytest.approx(min(vals))
+                    assert got["sample_max"] == pytest.approx(max(vals))
+                    assert got["n_samples"] == len(vals)
+                    n_checked += 1
+    assert n_checked > 30
+    # the radar is below its 100 m minimum range after the first step: one point only
+    radar = fig[fig["sensor"] == "radar"]
+    assert set(radar["altitude_m"]) == {105.0}
+
+
+def _exr_rates(sdir: Path) -> tuple[int, int, int, int]:
+    """Fused missed hazards / truly unsafe and false alarms / truly safe, from the maps."""
+    fused, _ = read_exr(sdir / "fused.exr")
+    truth, _ = read_exr(sdir / "truth.exr")
+    known = (fused["unknown"] < 0.5) & (truth["unknown"] < 0.5)
+    safe = truth["safe"] > 0.5
+    called_safe = fused["H"] >= 212.5  # the SAFE class: from the RISKY/SAFE crossover up
+    return (int((known & ~safe & called_safe).sum()), int((known & ~safe).sum()),
+            int((known & safe & ~called_safe).sum()), int((known & safe).sum()))
+
+
+def test_error_bars_per_suite_pool_the_final_maps(descent_dir):
+    bars = pd.read_csv(descent_dir / "report" / "error_rates_per_group.csv")
+    samples = _samples(descent_dir)
+    for suite in SUITES:
+        counts = np.zeros(4, np.int64)
+        for rec, table, sdir in samples:
+            if _suite(rec) != suite:
+                continue
+            c = np.array(_exr_rates(sdir))
+            counts += c
+            # the sample folder holds the final step: its maps give descent.csv's last row
+            last = table.iloc[-1]
+            assert last["fused.missed_hazard_rate"] == pytest.approx(c[0] / c[1])
+            assert last["fused.false_alarm_rate"] == pytest.approx(c[2] / c[3])
+        sel = bars[(bars["group"] == suite) & (bars["sensor"] == "fused")].set_index("metric")
+        for metric, k, n in (("missed_hazard_rate", counts[0], counts[1]),
+                             ("false_alarm_rate", counts[2], counts[3])):
+            assert sel.loc[metric, "errors"] == k and sel.loc[metric, "cells"] == n
+            assert sel.loc[metric, "rate"] == pytest.approx(k / n)
+            lo, hi = _wilson(int(k), int(n))
+            assert sel.loc[metric, "wilson95_lo"] == pytest.approx(lo)
+            assert sel.loc[metric, "wilson95_hi"] == pytest.approx(hi)
+    # a sensor that is not in the suite has no bar; no swept x axis: no error curves
+    assert bars[(bars["group"] == "lidar+radar") & (bars["sensor"] == "camera")].empty
+    assert not list((descent_dir / "report").glob("errors_vs_*"))
+
+
+def _footprint_safe_brute_force(rec: dict, x_m: float, y_m: float) -> bool:
+    """Every terrain truth cell whose centre is inside the footprint disc is safe."""
+    from hazard.lander import LanderSpec
+    from hazard.truth import ground_truth
+    from studies.config import TerrainConfig
+    from studies.pipeline import make_terrain
+
+    cfg = rec["config"]
+    terrain = make_terrain(TerrainConfig.model_validate(cfg["terrain"]))
+    lander = LanderSpec(**cfg["lander"])
+    truth = ground_truth(terrain, lander)
+    g = truth.grid
+    r = 0.5 * lander.footprint_m
+    xmin, ymin, xmax, ymax = g.bounds
+    if x_m - r < xmin or x_m + r > xmax or y_m - r < ymin or y_m + r > ymax:
+        return False
+    ok = True
+    for row in range(g.rows):
+        yc = g.origin_y_m - (row + 0.5) * g.cell_size_m
+        for col in range(g.cols):
+            xc = g.origin_x_m + (col + 0.5) * g.cell_size_m
+            if (xc - x_m) ** 2 + (yc - y_m) ** 2 <= r * r:
+                ok &= bool(truth.safe[row, col]) and not bool(truth.unknown[row, col])
+    return ok
+
+
+def test_site_safety_counts_the_final_sites(descent_dir):
+    site = pd.read_csv(descent_dir / "report" / "site_safety.csv").set_index("group")
+    samples = _samples(descent_dir)
+    for suite in SUITES:
+        mine = [(r, t) for r, t, _ in samples if _suite(r) == suite]
+        finals = [t.iloc[-1] for _, t in mine]
+        safe = [bool(f["site.found"]) and _footprint_safe_brute_force(r, f["site.x_m"],
+                                                                       f["site.y_m"])
+                for (r, _), f in zip(mine, finals, strict=True)]
+        assert safe == [bool(f["site.truly_safe"]) for f in finals]
+        k, n = sum(safe), len(mine)
+        assert site.loc[suite, "n_samples"] == n == 2
+        assert site.loc[suite, "n_truly_safe"] == k
+        assert (site.loc[suite, "wilson95_lo"], site.loc[suite, "wilson95_hi"]) == \
+            pytest.approx(_wilson(k, n))
+        # the final divert is from the initial target, not the last retargeting
+        diverts = [math.hypot(f["site.x_m"] - r["overrides"]["site.target_x_m"],
+                              f["site.y_m"] - r["config"]["site"]["target_y_m"])
+                   for (r, _), f in zip(mine, finals, strict=True) if f["site.found"]]
+        assert site.loc[suite, "median_final_divert_from_initial_target_m"] == pytest.approx(
+            float(np.median(diverts)))
+
+
+def test_trajectories_are_every_step_of_every_descent(descent_dir):
+    tracks = pd.read_csv(descent_dir / "report" / "descent_tracks.csv")
+    samples = _samples(descent_dir)
+    assert len(tracks) == sum(len(t) for _, t, _ in samples) == 12
+    assert tracks["shown"].all()  # 4 descents, all drawn
+    for rec, table, _ in samples:
+        mine = tracks[tracks["sample_id"] == rec["sample_id"]].sort_values("step")
+        assert mine["altitude_m"].tolist() == table["altitude_m"].tolist()
+        assert mine["site_x_m"].to_numpy() == pytest.approx(table["site.x_m"].to_numpy())
+        assert mine["site_y_m"].to_numpy() == pytest.approx(table["site.y_m"].to_numpy())
+        assert mine["nadir_x_m"].tolist() == pytest.approx([0.0, 1.0, 2.0])  # 1 m/s drift
+        assert (mine["initial_target_x_m"] == rec["overrides"]["site.target_x_m"]).all()
+        assert mine["site_truly_safe"].tolist() == table["site.truly_safe"].tolist()
+    from PIL import Image
+
+    w, h = Image.open(descent_dir / "report" / "descent_tracks.png").size
+    assert w > 600 and h > 600  # 2 x 2 small multiples
+
+
+def test_map_panels_of_a_final_step(descent_dir):
+    """The panel of a descent sample says it is the final step and gives the divert from
+    the initial target (the record's divert_m is from the last retargeting)."""
+    page = (descent_dir / "report.html").read_text()
+    rec, table, _ = _samples(descent_dir)[0]
+    last = table.iloc[-1]
+    d0 = math.hypot(last["site.x_m"] - rec["overrides"]["site.target_x_m"],
+                    last["site.y_m"] - rec["config"]["site"]["target_y_m"])
+    assert f"{d0:.1f} m from the initial target" in page
+    assert f"{last['site.divert_m']:.1f} m at the last retargeting" in page
+    assert "final step of a 3-step descent" in page
+    for title in ("Error against altitude during descent", "Descent trajectories",
+                  "Error rates per suite", "Selected site truly safe, per suite"):
+        assert f"<h3>{title}</h3>" in page
+    # 6 figures: altitude errors, tracks, error bars, site safety, confusion, one panel
+    assert page.count("<img ") == 6
+
+
+def test_zoom_onto_the_known_part_of_a_mostly_unknown_map():
+    """A final-step fused grid spans every sensor's grid, known or not (an all-UNKNOWN
+    radar map covers the terrain): the panels zoom onto the known cells and markers."""
+    from studies import plots
+    from studies.report import _zoom_view
+
+    g = GeoGrid.centered(100, 100, 1.0)  # 100 m x 100 m, x and y in -50..50
+    unknown = np.ones(g.shape, bool)
+    unknown[40:50, 55:65] = False  # known: x 5..15, y 0..10 (cell edges)
+    v = _zoom_view(g, unknown, [plots.Marker(-5.0, 5.0, kind="target")])
+    xmin, xmax, ymin, ymax = v
+    # square, around x -5..15 and y 0..10, with a 10 % margin on the larger side (20 m)
+    assert xmax - xmin == pytest.approx(24.0) and ymax - ymin == pytest.approx(24.0)
+    assert (xmin + xmax) / 2 == pytest.approx(5.0) and (ymin + ymax) / 2 == pytest.approx(5.0)
+    unknown[:, 10:90] = False  # known over 80 % of the width and all the height: no zoom
+    assert _zoom_view(g, unknown, []) is None
+    assert _zoom_view(g, np.ones(g.shape, bool), []) is None  # nothing known: whole map
