@@ -5,12 +5,30 @@ processes; ratios within one process are what counts):
 
 * lidar 256 x 256 beams x 16 sub-rays and radar 8 x 8 beams x 1024 sub-rays:
   beams/s and sub-rays/s of the whole scan (pose, sub-ray generation, ray casting,
-  beam reduction, noise, product) plus gridding into an elevation map;
+  incidence, beam reduction, noise, product) plus gridding into an elevation map;
 * a bare ``scene.ray_intersect`` of exactly the same rays (directions prepared on the
   device beforehand, the scan's flags ``RayFlags.Minimal`` and coherent rays, only ``t``
-  evaluated);
-* the same with the geometric normal evaluated too (what the incidence angle needs);
-* the ratios whole / bare (target <= 1.2) and whole / bare-with-normal.
+  evaluated, so Dr.Jit drops the surface interaction): the issue's baseline;
+* the same with Mitsuba's geometric normal evaluated too (what the incidence angle needs);
+* the ratios whole / bare (target <= 1.2) and whole / bare-with-normal, and where the
+  whole scan's time goes: the casting kernel and beam reductions
+  (:func:`renderers.rays.cast_beams`), the per-beam numpy work (noise, points, product)
+  and the gridding.
+
+The per-face normal table the scans gather from (:func:`renderers.rays.face_normals`) is
+built once per scene, like the BVH, and reported with the scene build.
+
+Why the lidar stays above 1.2 (measured on 2 cores, llvm_ad_rgb): the bare trace of
+coherent lidar rays is very cheap (about 90 M rays/s, 11-12 ms for 1 M rays), so the
+parts a scan cannot skip weigh in. In the casting kernel: the incidence angle needs the
+hit's normal (one gather per sub-ray from the face table, about 5 % of the bare trace;
+Mitsuba's own surface interaction costs about 20-25 %) and the sub-ray directions are
+built in the kernel (about 9 %; the bare trace reads them ready-made); then the beam
+reductions and the kernel's tracing in Python (about 1 ms each). Outside it, per beam
+(65 536 of them): numpy's seeded noise (about 0.7 ms alone, and it must stay numpy's
+generator for the scans to stay the same), points and product (about 2.5 ms in all), and
+the gridding onto the 0.25 m map (about 2.5 ms). The radar's 65 536 sub-rays spread over
+a wide footprint cost the ray tracer far more per ray, so its extra work is a small share.
 
 Run: ``.venv/bin/python benchmarks/bench_sensors.py [--repeats N] [--threads N]``.
 """
@@ -99,6 +117,7 @@ def main(argv=None) -> int:
     from hazard.elevation_map import elevation_from_scan
     from renderers.lidar import LidarModel, scan_lidar
     from renderers.radar import RadarModel, scan_radar
+    from renderers.rays import cast_beams, face_normals, model_tangents
     from renderers.scene import build_scene
     from scenes.pose import Pose
 
@@ -106,9 +125,14 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     ts = build_scene(terrain)
     build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    face_normals(ts)
+    dr.sync_thread()
+    normals_s = time.perf_counter() - t0
     z0 = float(np.median(terrain.elevation_m))
     print(f"variant {variant}, threads {dr.thread_count()}, terrain {terrain.name} "
-          f"{terrain.shape[0]}x{terrain.shape[1]}, scene build {build_s:.2f} s")
+          f"{terrain.shape[0]}x{terrain.shape[1]}, scene build {build_s:.2f} s, "
+          f"face-normal table {normals_s * 1e3:.1f} ms (once per scene)")
 
     cases = [
         ("lidar", LidarModel(rows=256, cols=256, subrays=16), Pose(0.0, 0.0, z0 + 500.0),
@@ -124,17 +148,36 @@ def main(argv=None) -> int:
             return s
 
         scan = whole()  # warm-up: JIT compile of the kernels
-        offsets, _ = model.subrays_pattern()
+        offsets, weights = model.subrays_pattern()
+        tr, tu, _ = model_tangents(model)
+        if name == "lidar":
+            reduction, thr = model.return_mode, 1.0
+        else:
+            reduction = "leading_edge" if model.range_mode == "leading_edge" else "mean"
+            thr = float(10.0 ** (model.threshold_db / 10.0))
+
+        def cast(model=model, pose=pose, tr=tr, tu=tu, offsets=offsets, weights=weights,
+                 reduction=reduction, thr=thr):
+            cast_beams(ts, pose, tr, tu, offsets, weights, min_range_m=model.min_range_m,
+                       max_range_m=model.max_range_m,
+                       max_incidence_deg=model.max_incidence_deg, reduction=reduction,
+                       threshold_rel=thr)
+
+        def scan_only(model=model, pose=pose, scan_fn=scan_fn):
+            scan_fn(ts, pose, model, seed=1)
+
         bare, n_rays = _bare(ts, scan, offsets, model.max_range_m)
         bare_n, _ = _bare(ts, scan, offsets, model.max_range_m, with_normals=True)
-        bare()
-        bare_n()
-        # interleave to share the machine's noise between the three; best of N each
-        t_whole, t_bare, t_bare_n = np.inf, np.inf, np.inf
+        for fn in (bare, bare_n, cast, scan_only):
+            fn()
+        # interleave to share the machine's noise between them; best of N each
+        best = dict.fromkeys(("whole", "bare", "bare_n", "cast", "scan"), np.inf)
+        fns = {"whole": whole, "bare": bare, "bare_n": bare_n, "cast": cast,
+               "scan": scan_only}
         for _ in range(args.repeats):
-            t_whole = min(t_whole, _best(whole, 1))
-            t_bare = min(t_bare, _best(bare, 1))
-            t_bare_n = min(t_bare_n, _best(bare_n, 1))
+            for key, fn in fns.items():
+                best[key] = min(best[key], _best(fn, 1))
+        t_whole, t_bare, t_bare_n = best["whole"], best["bare"], best["bare_n"]
         n_beams = model.rows * model.cols
         print(f"{name}: {model.rows}x{model.cols} beams x {model.subrays} sub-rays "
               f"({n_rays} rays), coverage {scan.coverage:.3f}")
@@ -146,6 +189,17 @@ def main(argv=None) -> int:
               f"{n_rays / t_bare_n:38.4g} sub-rays/s")
         print(f"  ratio whole / bare     {t_whole / t_bare:8.3f}  (target <= 1.2)")
         print(f"  ratio whole / bare+n   {t_whole / t_bare_n:8.3f}")
+        # best-of-N of nested parts: differences are estimates, not exact splits
+        t_cast, t_scan = best["cast"], best["scan"]
+        print(f"  of which: casting kernel + reductions {t_cast * 1e3:6.1f} ms "
+              f"({t_cast / t_bare:.3f} x bare), per-beam numpy "
+              f"{max(t_scan - t_cast, 0.0) * 1e3:5.1f} ms, gridding "
+              f"{max(t_whole - t_scan, 0.0) * 1e3:5.1f} ms")
+        if t_whole / t_bare > 1.2:
+            print("  note: above 1.2 because the scan's own work does not vanish beside a "
+                  "bare trace this cheap: the hit normal (a gather from the face table), "
+                  "in-kernel sub-ray directions, beam reductions, and per-beam noise, "
+                  "points and gridding (see the module docstring)")
     return 0
 
 

@@ -3,10 +3,26 @@
 An active sensor (METHOD.md section 3, the paper's lidar and radar of section II-B and
 Table II) is modelled as a set of **beams**, each a bundle of ``K`` **sub-rays** spread
 over the beam's angular footprint and weighted by its intensity (or antenna) profile.
-All ``B * K`` sub-rays are traced in one vectorised ``scene.ray_intersect`` call; the
-sub-ray directions are generated inside the same Dr.Jit kernel from the per-beam
-directions and the per-sub-ray offsets (nothing of size ``B * K`` is built in numpy),
-and each beam's return is reduced from its sub-rays with ``drjit.block_reduce``.
+
+In JIT variants all ``B * K`` sub-rays are traced in one Dr.Jit kernel: the sub-ray
+directions are generated in it from the per-beam directions and the per-sub-ray offsets
+(nothing of size ``B * K`` is built in numpy), the rays go through
+``scene.ray_intersect_preliminary`` (distance and triangle only), the hit's geometric
+normal is one gather from a per-triangle normal table built once per scene
+(:func:`face_normals`, the same float32 arithmetic as Mitsuba's surface interaction,
+which would cost about a quarter of the ray tracing), and incidence, range window,
+albedo and power are computed in the same kernel; each beam's return is then reduced
+from its sub-rays with ``drjit.block_reduce``. Pose and model values enter the kernel as
+opaque parameters, so new frames reuse the compiled kernel. In scalar variants the same
+model runs in numpy over :meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray
+loop: correct but slow, meant for small scans).
+
+Cost (``benchmarks/bench_sensors.py``): the radar's whole scan costs about what a bare
+``scene.ray_intersect`` of its rays costs. The lidar's stays above 1.2 times a bare
+trace of its 1 M coherent rays, which Embree traces at about 90 M rays/s on 2 cores:
+the normal gather (about 5 %), the in-kernel directions (about 9 %), the beam reductions
+and kernel tracing (about 1 ms each) and the per-beam numpy work on 65 536 beams (seeded
+noise, points, product, gridding: a few ms) do not vanish beside it.
 
 Per sub-ray ``s`` of beam ``b`` (range ``t_s``, incidence angle ``i_s`` between the ray
 and the surface normal, albedo ``a_s`` at the hit, profile weight ``w_s`` with
@@ -31,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderers.backend import BackendError, current_variant, is_jit_variant, mitsuba
+from renderers.backend import is_jit_variant, mitsuba
 from scenes.errors import InputError, require_range
 from scenes.pose import Attitude, Pose
 
@@ -216,7 +232,7 @@ def model_tangents(model, beam_tangents=None) -> tuple[np.ndarray, np.ndarray, d
     return tr, tu, settings
 
 
-# --- casting (Dr.Jit) --------------------------------------------------------------------
+# --- casting -----------------------------------------------------------------------------
 @dataclass(frozen=True)
 class BeamReturns:
     """Per-beam result of :func:`cast_beams` (numpy, shape ``(B,)`` each).
@@ -239,15 +255,52 @@ class BeamReturns:
     directions: np.ndarray
 
 
-def _require_jit() -> None:
-    mitsuba()
-    if not is_jit_variant():
-        raise BackendError(f"beam casting needs a vectorised Mitsuba variant (llvm_ad_rgb or "
-                           f"cuda_ad_rgb), not {current_variant()}; install libllvm19 or set "
-                           "DRJIT_LIBLLVM_PATH to a libLLVM >= 16")
+_FACE_NORMALS_KEY = "renderers.rays.face_normals"
 
 
-def _albedo_lookup(ts, p_scene):
+def face_normals(ts):
+    """Unit geometric normals of every triangle of the scene's terrain mesh (cached on ``ts``).
+
+    Computed once per scene exactly as Mitsuba computes a hit's geometric normal
+    (``normalize(cross(p1 - p0, p2 - p0))`` of the triangle's float32 vertices), so a beam
+    kernel gets its incidence angle from one gather by the hit's primitive index instead
+    of Mitsuba's full surface interaction (face indices, three vertices, the barycentric
+    position: about a quarter of the ray cost, see ``benchmarks/bench_sensors.py``).
+    The table takes 12 bytes per triangle (25 MB for a 1024 x 1024 DEM) and lives in
+    ``ts.extra`` as long as the scene does.
+
+    Parameters
+    ----------
+    ts : TerrainScene
+        Built in a JIT variant.
+
+    Returns
+    -------
+    (nx, ny, nz) : tuple of mitsuba.Float, each of length ``face_count``, or None
+        None when the scene is not a single non-empty mesh (callers then use Mitsuba's
+        surface interaction).
+    """
+    mi = mitsuba()
+    import drjit as dr
+
+    shapes = ts.scene.shapes()
+    if len(shapes) != 1 or not shapes[0].is_mesh() or shapes[0].face_count() == 0:
+        return None
+    mesh = shapes[0]
+    key = (id(mesh), mesh.face_count(), mesh.vertex_count())
+    cached = ts.extra.get(_FACE_NORMALS_KEY)
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    f = mesh.face_indices(dr.arange(mi.UInt32, mesh.face_count()))
+    p0, p1, p2 = (mesh.vertex_position(f[i]) for i in range(3))
+    n = dr.normalize(dr.cross(p1 - p0, p2 - p0))
+    normals = (mi.Float(n.x), mi.Float(n.y), mi.Float(n.z))
+    dr.eval(*normals)
+    ts.extra[_FACE_NORMALS_KEY] = (key, normals)
+    return normals
+
+
+def _albedo_lookup(ts, p_scene, active):
     """Albedo at scene-frame hit points: the surface's map (nearest cell) or its constant."""
     mi = mitsuba()
     import drjit as dr
@@ -263,7 +316,13 @@ def _albedo_lookup(ts, p_scene):
     col = dr.clip(dr.floor((p_scene.x - ox) / g.cell_size_m), 0, g.cols - 1)
     row = dr.clip(dr.floor((oy - p_scene.y) / g.cell_size_m), 0, g.rows - 1)
     idx = mi.UInt32(row) * g.cols + mi.UInt32(col)
-    return dr.gather(mi.Float, mi.Float(amap.ravel()), idx)
+    # masked: a miss has t = inf and no meaningful point
+    return dr.gather(mi.Float, mi.Float(amap.ravel()), idx, active)
+
+
+def _check_reduction(reduction: str) -> None:
+    if reduction not in REDUCTIONS:
+        raise InputError("reduction", f"must be one of {', '.join(REDUCTIONS)}, got {reduction!r}")
 
 
 def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
@@ -271,6 +330,13 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
                max_range_m: float, max_incidence_deg: float, reduction: str,
                threshold_rel: float = 0.1) -> BeamReturns:
     """Trace every sub-ray of every beam in one batch and reduce each beam's return.
+
+    In JIT variants (``llvm_ad_rgb``, ``cuda_ad_rgb``) one Dr.Jit kernel builds the
+    sub-ray directions, traces them, fetches each hit's normal (:func:`face_normals`),
+    and computes incidence, range window, albedo and power; ``drjit.block_reduce``
+    reduces each beam. In scalar variants the same model runs in numpy over
+    :meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but
+    slow, for small scans).
 
     Parameters
     ----------
@@ -298,9 +364,21 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     -------
     BeamReturns
     """
-    if reduction not in REDUCTIONS:
-        raise InputError("reduction", f"must be one of {', '.join(REDUCTIONS)}, got {reduction!r}")
-    _require_jit()
+    _check_reduction(reduction)
+    mitsuba()
+    kwargs = dict(min_range_m=min_range_m, max_range_m=max_range_m,
+                  max_incidence_deg=max_incidence_deg, reduction=reduction,
+                  threshold_rel=threshold_rel)
+    if is_jit_variant():
+        return _cast_jit(ts, pose, tan_right, tan_up, offsets, weights, **kwargs)
+    return _cast_numpy(ts, pose, tan_right, tan_up, offsets, weights, **kwargs)
+
+
+def _cast_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
+              max_range_m: float, max_incidence_deg: float, reduction: str,
+              threshold_rel: float, use_face_normals: bool = True) -> BeamReturns:
+    """:func:`cast_beams` in one Dr.Jit kernel (``use_face_normals=False``: normals from
+    Mitsuba's surface interaction instead, the reference the fast path is tested against)."""
     mi = mitsuba()
     import drjit as dr
 
@@ -311,6 +389,7 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     off = np.asarray(offsets, dtype=np.float32)
     off_x, off_y = mi.Float(off[:, 0]), mi.Float(off[:, 1])
     w_s = mi.Float(np.asarray(weights, dtype=np.float32))
+    normals = face_normals(ts) if use_face_normals else None
     # per-frame values enter the kernel as opaque parameters, not literals: a new pose or
     # model must not trigger a recompilation of the kernel
     rot = pose.rotation()
@@ -336,16 +415,20 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     db, ub, vb = beam_frame(dr.gather(mi.Float, tr, beam), dr.gather(mi.Float, tu, beam))
     d = dr.normalize(db + dr.gather(mi.Float, off_x, sub) * ub
                      + dr.gather(mi.Float, off_y, sub) * vb)
-    o = ts.frame.to_scene(pose.position)
-    ray = mi.Ray3f(opaque3(mi.Point3f, o), d)
+    o = opaque3(mi.Point3f, ts.frame.to_scene(pose.position))
+    ray = mi.Ray3f(o, d)
     ray.maxt = t_max * (1.0 + 1e-6)
-    si = ts.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
-
-    cos_inc = -dr.dot(d, si.n)
-    t = si.t
-    valid = (si.is_valid() & (t >= t_min) & (t <= t_max) & (cos_inc >= cos_lim)
-             & (cos_inc > 0))
-    albedo = _albedo_lookup(ts, si.p)
+    if normals is None:
+        si = ts.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+        hit, t, n = si.is_valid(), si.t, si.n
+    else:
+        # t and the primitive only; the normal is one gather from the per-face table
+        pi = ts.scene.ray_intersect_preliminary(ray, True)
+        hit, t = pi.is_valid(), pi.t
+        n = mi.Vector3f(*(dr.gather(mi.Float, c, pi.prim_index, hit) for c in normals))
+    cos_inc = -dr.dot(d, n)
+    valid = hit & (t >= t_min) & (t <= t_max) & (cos_inc >= cos_lim) & (cos_inc > 0)
+    albedo = _albedo_lookup(ts, o + t * d, hit)
     power = dr.select(valid, dr.gather(mi.Float, w_s, sub) * albedo * cos_inc / (t * t), 0.0)
     t_near = dr.select(valid, t, dr.inf)
     dr.eval(t_near, power)  # the one ray-tracing kernel
@@ -369,13 +452,71 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
         r = dr.block_reduce(red.Min, dr.select(power >= level, t_near, dr.inf), k)
     d_beam = beam_frame(tr, tu)[0]
     dr.eval(r, p_sum, d_beam)
-    r_np = np.asarray(r).astype(np.float64)
+    r_np = np.asarray(r, dtype=np.float64)
     # no returning sub-ray: inf (min of infs) or nan (mean: 0 / 0)
     returned = np.isfinite(r_np)
-    r_np = np.where(returned, r_np, np.inf)
-    dirs = np.stack([np.asarray(d_beam[i], dtype=np.float64) for i in range(3)], axis=-1)
-    return BeamReturns(range_m=r_np, power=np.asarray(p_sum).astype(np.float64),
+    r_np[~returned] = np.inf
+    # component by component: converting the Vector3f at once runs a packing kernel whose
+    # code depends on B (compiled anew for every beam count). (B, 3) as a view of (3, B)
+    # keeps each component contiguous.
+    dirs = np.empty((3, n_beams))
+    for i in range(3):
+        dirs[i] = np.asarray(d_beam[i])
+    dirs = dirs.T
+    return BeamReturns(range_m=r_np, power=np.asarray(p_sum, dtype=np.float64),
                        returned=returned, directions=dirs)
+
+
+def _cast_numpy(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
+                max_range_m: float, max_incidence_deg: float, reduction: str,
+                threshold_rel: float) -> BeamReturns:
+    """:func:`cast_beams` in numpy through :meth:`TerrainScene.ray_intersect` (any variant;
+    the scalar variants' path). Same model, same float32 directions as traced."""
+    tr = np.asarray(tan_right, dtype=np.float64).ravel()
+    tu = np.asarray(tan_up, dtype=np.float64).ravel()
+    off = np.asarray(offsets, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    n_beams, k = tr.size, w.size
+    db = pose.directions(tr, tu).reshape(n_beams, 3)
+    u, v = beam_bases(db, pose)
+    d = (db[:, None, :] + off[None, :, 0, None] * u[:, None, :]
+         + off[None, :, 1, None] * v[:, None, :])
+    d = (d / np.linalg.norm(d, axis=-1, keepdims=True)).reshape(-1, 3)
+    d = d.astype(np.float32).astype(np.float64)  # what the float32 tracer sees
+    hit, t, p_world, n = ts.ray_intersect(np.broadcast_to(pose.position, d.shape), d)
+    cos_inc = -np.sum(d * n, axis=-1)
+    with np.errstate(invalid="ignore"):
+        valid = (hit & (t >= min_range_m) & (t <= max_range_m)
+                 & (cos_inc >= np.cos(np.radians(max_incidence_deg))) & (cos_inc > 0))
+    albedo = np.full(t.shape, float(ts.surface.albedo))
+    if ts.surface.albedo_map is not None:
+        g = ts.terrain.grid
+        px, py = p_world[hit, 0], p_world[hit, 1]
+        col = np.clip(np.floor((px - g.origin_x_m) / g.cell_size_m), 0, g.cols - 1).astype(int)
+        row = np.clip(np.floor((g.origin_y_m - py) / g.cell_size_m), 0, g.rows - 1).astype(int)
+        albedo[hit] = np.asarray(ts.surface.albedo_map, dtype=np.float32)[row, col]
+    safe_t = np.where(valid, t, 1.0)
+    power = np.where(valid, np.tile(w, n_beams) * albedo * cos_inc / (safe_t * safe_t), 0.0)
+    t_near = np.where(valid, t, np.inf).reshape(n_beams, k)
+    power = power.reshape(n_beams, k)
+    returning = np.isfinite(t_near)
+    p_sum = power.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if reduction == "first":
+            r = t_near.min(axis=1)
+        elif reduction == "last":
+            r = np.where(returning, t_near, -np.inf).max(axis=1)
+        elif reduction == "mean":
+            r = (power * np.where(returning, t_near, 0.0)).sum(axis=1) / p_sum
+        else:
+            level = power.max(axis=1, keepdims=True)
+            if reduction == "leading_edge":
+                level = level * threshold_rel
+            r = np.where(power >= level, t_near, np.inf).min(axis=1)
+    returned = np.isfinite(r)
+    r = np.where(returned, r, np.inf)
+    return BeamReturns(range_m=r, power=p_sum, returned=returned,
+                       directions=db.astype(np.float32).astype(np.float64))
 
 
 def measure_ranges(true_range_m: np.ndarray, returned: np.ndarray, *, noise_m: float,
@@ -406,10 +547,17 @@ def measure_ranges(true_range_m: np.ndarray, returned: np.ndarray, *, noise_m: f
     valid : ndarray of bool, shape (B,)
     """
     r0 = np.where(returned, np.asarray(true_range_m, dtype=np.float64), 0.0)
-    noise = rng.standard_normal(r0.shape)
-    sigma = noise_m + noise_range_frac * r0
-    r = r0 + sigma * noise
+    r = rng.standard_normal(r0.shape)
+    # r0 + (noise_m + noise_range_frac * r0) * noise, in place (the same float64 operations)
+    if noise_range_frac:
+        r *= noise_m + noise_range_frac * r0
+    else:
+        r *= noise_m
+    r += r0
     if resolution_m > 0:
-        r = np.round(r / resolution_m) * resolution_m
+        np.divide(r, resolution_m, out=r)
+        np.round(r, out=r)
+        r *= resolution_m
     valid = returned & (r >= min_range_m) & (r <= max_range_m)
-    return np.where(valid, r, 0.0), valid
+    r[~valid] = 0.0
+    return r, valid

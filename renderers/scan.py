@@ -232,7 +232,9 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
     rng_m, valid = measure_ranges(ret.range_m, ret.returned, noise_m=noise_m,
                                   noise_range_frac=noise_range_frac, resolution_m=resolution_m,
                                   min_range_m=min_range_m, max_range_m=max_range_m, rng=rng)
-    pts = actual.position[None, :] + rng_m[:, None] * ret.directions
+    # per component (contiguous columns), the same float64 arithmetic as a broadcast
+    pos, dirs = actual.position, ret.directions
+    px, py, pz = (pos[i] + rng_m * dirs[:, i] for i in range(3))
     if not valid.any():
         warnings.warn(f"landsight {sensor}: no beam returned (altitude outside the "
                       f"{min_range_m:g}-{max_range_m:g} m range window, or the attitude sees "
@@ -247,9 +249,8 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
         meta["mount"] = asdict(mount)
     meta.update(metadata or {})
     return RangeScan(range_m=rng_m.reshape(shape), valid=valid.reshape(shape),
-                     x_m=pts[:, 0].reshape(shape), y_m=pts[:, 1].reshape(shape),
-                     z_m=pts[:, 2].reshape(shape),
-                     intensity=np.where(valid, ret.power, 0.0).reshape(shape),
+                     x_m=px.reshape(shape), y_m=py.reshape(shape), z_m=pz.reshape(shape),
+                     intensity=ret.power.reshape(shape),
                      tan_right=tan_right, tan_up=tan_up, pose=actual, sensor=sensor,
                      model=model, seed=int(seed), points_offset_m=tuple(ts.frame.offset),
                      metadata=meta)

@@ -1,0 +1,299 @@
+"""Benchmark of the study engine (issue 6): Dask against a plain loop, and where time goes.
+
+A 24-sample sweep (6 sun elevations x 4 altitudes) with a 512^2 camera, 128^2 lidar and
+8^2 radar over a 512 m x 512 m procedural terrain (1 m cells), so that every sensor sees
+ground at every altitude (120-400 m: above the radar's 100 m minimum range; the radar's
+outermost sub-rays, 22 deg off nadir, land 162 m out at 400 m). Measured side by side in
+one process, each run into its own fresh temporary folder:
+
+* samples/s through Dask (:func:`studies.runner.run_study`, a LocalCluster of 2 worker
+  processes x 1 thread, including starting the cluster) against a plain in-process loop
+  over the same samples (:func:`studies.runner.run_study_inline`, 1 process, 2 Dr.Jit
+  threads); their ratio (target >= 1.0: the engine costs nothing on one machine);
+* in the in-process loop, the share of the sample time spent outside rendering and ray
+  casting (target <= 25 %): ``time.perf_counter`` wrappers, installed by monkeypatching in
+  this process only, attribute time to the functions that call Mitsuba
+  (:func:`renderers.camera.render_radiance`, :func:`renderers.camera.trace_ground_truth`,
+  :func:`renderers.rays.cast_beams`); further wrappers split the rest into stages
+  (exclusive times: a stage's own time minus that of wrapped stages it calls) to name the
+  hot spots outside rendering.
+
+Before the timed runs one sample runs in this process into a throw-away folder (it fills
+Dr.Jit's on-disk kernel cache, which the Dask workers then also use); the in-process loop
+therefore starts warm, the Dask run pays for its worker processes' start-up.
+
+Run: ``.venv/bin/python benchmarks/bench_study.py [--workers 2] [--threads 2]`` (a few
+minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SUN_ELEVATIONS_DEG = [10.0, 20.0, 30.0, 45.0, 60.0, 80.0]
+ALTITUDES_M = [120.0, 200.0, 300.0, 400.0]
+
+#: Functions that call Mitsuba to render or cast rays: (module, attribute).
+MITSUBA_CALLS = (
+    ("renderers.camera", "render_radiance"),
+    ("renderers.camera", "trace_ground_truth"),
+    ("renderers.rays", "cast_beams"),
+)
+
+#: Further stages of a sample, for the breakdown of the time outside Mitsuba. A function
+#: imported by name into another module is patched there too (second and later entries).
+STAGES = (
+    ("terrain generation", [("studies.pipeline", "make_terrain")]),
+    ("scene build, BVH (renderers.scene.build_scene)", [("renderers.scene", "build_scene")]),
+    ("ground truth (hazard.truth.ground_truth)", [("hazard.truth", "ground_truth")]),
+    ("camera frame, rest (sensor chain)", [("renderers.camera", "render_frame")]),
+    ("camera EXR write (renderers.frame.write_frame)", [("renderers.frame", "write_frame")]),
+    ("camera PNG preview (renderers.frame.write_preview_png)",
+     [("renderers.frame", "write_preview_png")]),
+    ("camera T-hazard (hazard.thazard.camera_hazard)", [("hazard.thazard", "camera_hazard")]),
+    ("lidar/radar frame, rest (noise, product)", [("renderers.lidar", "scan_frame"),
+                                                  ("renderers.radar", "scan_frame")]),
+    ("scan EXR writes", [("renderers.scan", "write_scan")]),
+    ("elevation gridding", [("hazard.elevation_map", "elevation_from_scan")]),
+    ("elevation GeoTIFF writes", [("hazard.elevation_map", "write_geotiff")]),
+    ("lidar/radar T-hazard", [("hazard.thazard", "active_sensor_hazard")]),
+    ("hazard-map EXR writes", [("hazard.maps", "HazardMap.write")]),
+    ("fusion (align, certainty, F-hazard)", [("fusion.pipeline", "fuse_sensors")]),
+    ("camera shadow on the fused grid", [("studies.pipeline", "_shadow_on_grid")]),
+    ("site selection", [("fusion.site", "select_site")]),
+    ("metrics", [("studies.metrics", "cell_metrics")]),
+)
+
+
+def study_config(sun_elevations=SUN_ELEVATIONS_DEG, altitudes=ALTITUDES_M):
+    """The benchmark study, built in code through :func:`studies.config.parse_study`."""
+    from studies.config import parse_study
+
+    return parse_study({
+        "schema_version": 1,
+        "name": "bench-study",
+        "seed": 6,
+        "suite": ["camera", "lidar", "radar"],
+        "terrain": {"kind": "default", "seed": 6, "size_cells": 512, "cell_size_m": 1.0},
+        "sun": {"elevation_deg": 30.0, "azimuth_deg": 135.0},
+        "sensors": {"camera": {"resolution_px": 512, "spp": 16},
+                    "lidar": {"beams": 128},
+                    "radar": {"beams": 8}},
+        "sweep": {"sun.elevation_deg": list(sun_elevations),
+                  "spacecraft.altitude_m": list(altitudes)},
+    })
+
+
+class StageTimer:
+    """Exclusive wall time per label of wrapped functions (nested wrapped calls are
+    subtracted from their caller's time)."""
+
+    def __init__(self) -> None:
+        self.exclusive: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._stack: list[float] = []  # children time accumulated per open call
+
+    def wrap(self, label: str, fn):
+        def timed(*args, **kwargs):
+            self._stack.append(0.0)
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                elapsed = time.perf_counter() - t0
+                children = self._stack.pop()
+                self.exclusive[label] = self.exclusive.get(label, 0.0) + elapsed - children
+                self.calls[label] = self.calls.get(label, 0) + 1
+                if self._stack:
+                    self._stack[-1] += elapsed
+
+        timed.__wrapped__ = fn
+        return timed
+
+
+def _resolve(module: str, attr: str):
+    owner = importlib.import_module(module)
+    *path, name = attr.split(".")
+    for p in path:
+        owner = getattr(owner, p)
+    return owner, name
+
+
+@contextmanager
+def instrumented(timer: StageTimer):
+    """Install the wrappers of MITSUBA_CALLS and STAGES; restore the originals after."""
+    targets = [(f"mitsuba: {m}.{a}", [(m, a)]) for m, a in MITSUBA_CALLS] + list(STAGES)
+    saved = []
+    try:
+        for label, places in targets:
+            for module, attr in places:
+                owner, name = _resolve(module, attr)
+                original = getattr(owner, name)
+                saved.append((owner, name, original))
+                setattr(owner, name, timer.wrap(label, original))
+        yield timer
+    finally:
+        for owner, name, original in reversed(saved):
+            setattr(owner, name, original)
+
+
+def _coverage_by_altitude(out_dir: Path) -> dict:
+    """Per altitude, the smallest over the sun elevations of: the camera's valid-pixel
+    share and the lidar's and radar's returned-beam shares (sensor products read back)."""
+    import json
+
+    import numpy as np
+
+    from renderers.frame import read_frame
+    from renderers.scan import read_scan
+
+    out: dict[float, dict[str, float]] = {}
+    for sdir in sorted((out_dir / "samples").iterdir()):
+        rec = json.loads((sdir / "record.json").read_text())
+        alt = float(rec["overrides"]["spacecraft.altitude_m"])
+        shares = {"camera": float(np.mean(read_frame(sdir / "camera.exr").valid)),
+                  "lidar": read_scan(sdir / "lidar.exr").coverage,
+                  "radar": read_scan(sdir / "radar.exr").coverage}
+        cur = out.setdefault(alt, shares)
+        for k, v in shares.items():
+            cur[k] = min(cur[k], v)
+    return dict(sorted(out.items()))
+
+
+def _sample_seconds(out_dir: Path) -> float:
+    """Sum of the samples' own times (``seconds`` in each record)."""
+    import json
+
+    return sum(json.loads(p.read_text())["seconds"]
+               for p in (out_dir / "samples").glob("*/record.json"))
+
+
+def _profile_hot_spots(study, out_dir: Path, threads: int, top: int = 12) -> list[str]:
+    """cProfile of an in-process run of ``study``: the functions with the largest own
+    time (``tottime``), as printable lines with their share of the profiled run."""
+    import cProfile
+    import pstats
+
+    from studies.runner import run_study_inline
+
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.enable()
+    run_study_inline(study, out_dir, threads=threads)
+    prof.disable()
+    total = time.perf_counter() - t0
+    stats = pstats.Stats(prof).stats
+    rows = sorted(stats.items(), key=lambda kv: -kv[1][2])[:top]
+    lines = []
+    for (file, line, func), (_, ncalls, tottime, _cum, _) in rows:
+        where = file.replace(str(ROOT) + "/", "") if file.startswith(str(ROOT)) else (
+            Path(file).name if file != "~" else "")
+        name = f"{where}:{line}({func})" if where else func
+        lines.append(f"  {name[:70]:70s} {tottime:6.2f} s own  {100 * tottime / total:5.1f} %  "
+                     f"({ncalls} calls)")
+    return [f"cProfile of 1 sample in process ({total:.2f} s with the profiler on), "
+            "largest own times (numpy.array's includes waiting for Dr.Jit kernels, i.e. "
+            "for Mitsuba):"] + lines
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2, help="Dask worker processes (1 thread)")
+    ap.add_argument("--threads", type=int, default=2, help="Dr.Jit threads of the inline loop")
+    ap.add_argument("--quick", action="store_true",
+                    help="2 sun elevations x 2 altitudes only (a smoke run, not the benchmark)")
+    args = ap.parse_args(argv)
+    suns, alts = ((SUN_ELEVATIONS_DEG[::5], ALTITUDES_M[::3]) if args.quick
+                  else (SUN_ELEVATIONS_DEG, ALTITUDES_M))
+
+    from renderers.backend import set_variant
+    from studies.config import expand_sweep
+    from studies.runner import run_study, run_study_inline
+
+    variant = set_variant(threads=args.threads)
+    study = study_config(suns, alts)
+    n = len(expand_sweep(study))
+    print(f"variant {variant}; study {study.name}: {n} samples "
+          f"({len(suns)} sun elevations x {len(alts)} altitudes), "
+          f"camera {study.sensors.camera.resolution_px}^2 at {study.sensors.camera.spp} spp, "
+          f"lidar {study.sensors.lidar.beams}^2, radar {study.sensors.radar.beams}^2, "
+          f"terrain {study.terrain.size_cells}^2 x {study.terrain.cell_size_m} m")
+
+    with tempfile.TemporaryDirectory(prefix="bench-study-") as tmp:
+        tmp = Path(tmp)
+        t0 = time.perf_counter()
+        warm = run_study_inline(study_config([30.0], [200.0]), tmp / "warmup",
+                                threads=args.threads)
+        print(f"warm-up: 1 sample in process, {time.perf_counter() - t0:.1f} s "
+              f"({warm.done} done, {warm.failed} failed)")
+
+        t0 = time.perf_counter()
+        dask_sum = run_study(study, tmp / "dask", workers=args.workers, progress=False)
+        t_dask = time.perf_counter() - t0
+
+        timer = StageTimer()
+        with instrumented(timer):
+            t0 = time.perf_counter()
+            inline_sum = run_study_inline(study, tmp / "inline", threads=args.threads)
+            t_inline = time.perf_counter() - t0
+
+        for name, s in (("dask", dask_sum), ("inline", inline_sum)):
+            if s.failed or s.done != n:
+                print(f"WARNING: {name} run: {s.done} done, {s.failed} failed: "
+                      f"{[f.get('error') for f in s.failures][:3]}")
+        cover = _coverage_by_altitude(tmp / "inline")
+
+        sample_s = _sample_seconds(tmp / "inline")
+        dask_sample_s = _sample_seconds(tmp / "dask")
+        hot = _profile_hot_spots(study_config(suns[:1], alts[-1:]), tmp / "profile",
+                                 args.threads)
+
+    rate_dask, rate_inline = n / t_dask, n / t_inline
+    print(f"Dask LocalCluster {args.workers} workers x 1 thread: {t_dask:7.1f} s  "
+          f"{rate_dask:.3f} samples/s")
+    print(f"in-process loop, 1 process x {args.threads} threads: {t_inline:7.1f} s  "
+          f"{rate_inline:.3f} samples/s")
+    print(f"ratio Dask / in-process: {rate_dask / rate_inline:.3f}  (target >= 1.0)")
+    print(f"  Dask: samples' own times {dask_sample_s:.1f} s on {args.workers} workers, i.e. "
+          f"{dask_sample_s / args.workers:.1f} s each; the rest of the {t_dask:.1f} s is cluster "
+          f"start-up, scheduling and load imbalance")
+
+    mitsuba_s = sum(v for k, v in timer.exclusive.items() if k.startswith("mitsuba: "))
+    outside = sample_s - mitsuba_s
+    print(f"in-process sample time {sample_s:.1f} s (sum of the {n} samples' own times; "
+          f"run {t_inline:.1f} s incl. study set-up and manifest)")
+    for k in sorted((k for k in timer.exclusive if k.startswith("mitsuba: ")),
+                    key=lambda k: -timer.exclusive[k]):
+        v = timer.exclusive[k]
+        print(f"  {k:58s} {v:7.2f} s  {100 * v / sample_s:5.1f} %  ({timer.calls[k]} calls)")
+    print(f"share outside rendering and ray casting: {100 * outside / sample_s:.1f} %  "
+          f"(target <= 25 %)")
+    print("outside rendering and ray casting, by stage (exclusive):")
+    rest = outside
+    for k in sorted((k for k in timer.exclusive if not k.startswith("mitsuba: ")),
+                    key=lambda k: -timer.exclusive[k]):
+        v = timer.exclusive[k]
+        rest -= v
+        print(f"  {k:58s} {v:7.2f} s  {100 * v / sample_s:5.1f} %")
+    print(f"  {'other (pipeline glue, JSON records, provenance, ...)':58s} {rest:7.2f} s  "
+          f"{100 * rest / sample_s:5.1f} %")
+    print("ground seen, smallest over the sun elevations (camera valid pixels / lidar and "
+          "radar returned beams):")
+    for alt, c in cover.items():
+        print(f"  altitude {alt:5.0f} m: " + " / ".join(f"{c.get(s, float('nan')):.3f}"
+                                                     for s in ("camera", "lidar", "radar")))
+    print("\n".join(hot))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
