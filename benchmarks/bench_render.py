@@ -11,9 +11,17 @@ so compare the ratios, which are measured side by side):
   (target <= 1.3);
 * the llvm/scalar speed ratio per pixel-sample (scalar_rgb runs in a child process with
   ``LANDSIGHT_VARIANT=scalar_rgb`` on a smaller image);
-* peak memory (max RSS) of this process, which built and rendered the 2048^2 scene.
+* peak memory (max RSS) of this process, which built and rendered the 2048^2 scene;
+* radiometric fidelity (issue 8): each reflectance model's render time relative to
+  Lambert at 1024^2 and 16 spp (bare ``mi.render``, same scene and sensor; target
+  <= 1.2 in llvm variants), and the disc sun against the point sun at equal noise in
+  the penumbra: the disc needs more samples where the disc is partly hidden, so the
+  figure is the time of the disc render whose penumbra noise equals that of the point
+  sun's 16-spp render (noise = RMS difference to a 256-spp reference of the same sun,
+  over the penumbra pixels of the disc's ground truth), over the point sun's time;
+  plus the extra cost of the ``shadow_fraction`` truth.
 
-Usage: ``.venv/bin/python benchmarks/bench_render.py [--repeats N]``
+Usage: ``.venv/bin/python benchmarks/bench_render.py [--repeats N] [--fidelity-only]``
 """
 
 from __future__ import annotations
@@ -81,13 +89,111 @@ def child_scalar(repeats: int) -> None:
     print(json.dumps({"small_s": small_render_seconds(tscene, repeats)}))
 
 
+def fidelity(terrain, repeats: int) -> None:
+    """Reflectance models vs Lambert, disc vs point sun at equal penumbra noise."""
+    import mitsuba as mi
+
+    from renderers.camera import (
+        CameraModel,
+        RenderSettings,
+        mitsuba_sensor,
+        nadir_altitude_for_footprint,
+        render_radiance,
+        trace_ground_truth,
+    )
+    from renderers.regolith import preset_surface
+    from renderers.scene import build_scene
+    from scenes.pose import Pose
+    from scenes.sun import Sun
+    from studies.cli.render import FOOTPRINT_FILL
+
+    cam = CameraModel()
+    pose = Pose(0, 0, nadir_altitude_for_footprint(cam, terrain.grid.width_m, FOOTPRINT_FILL))
+    sun = Sun(30.0, 135.0)
+    integ = mi.load_dict({"type": "direct"})
+    models = ("lambert", "lommel-seeliger", "lunar-lambert", "hapke")
+    scenes, sensors = {}, {}
+    for m in models:
+        scenes[m] = build_scene(terrain, sun, preset_surface("mars", m))
+        sensors[m] = mitsuba_sensor(cam, pose, scenes[m])
+
+    def bare(m):
+        return np.array(mi.render(scenes[m].scene, sensor=sensors[m], integrator=integ, spp=16,
+                                  seed=0))
+
+    for m in models:
+        bare(m)  # warm-up (kernel compile, cached afterwards)
+    times = {m: [] for m in models}
+    for _ in range(repeats):  # interleaved
+        for m in models:
+            times[m].append(timed(lambda m=m: bare(m), 1)[0])
+    t = {m: float(np.median(v)) for m, v in times.items()}
+    print("reflectance models, bare mi.render 1024x1024 @ 16 spp, direct sun (Mars presets):")
+    for m in models:
+        print(f"  {m:<16} {t[m]:.3f} s  ratio to lambert {t[m] / t['lambert']:.3f} "
+              f"(target <= 1.2)")
+
+    # disc vs point sun at equal noise in the penumbra (512^2, low sun: long shadow edges)
+    cam2 = CameraModel(512, 512, 2.5)
+    low_point, low_disc = Sun(10.0, 135.0), Sun(10.0, 135.0, disc=True)
+    ts_point = build_scene(terrain, low_point)
+    ts_disc = build_scene(terrain, low_disc)
+    gt = trace_ground_truth(ts_disc, cam2, pose)
+    t_gt_point = timed(lambda: trace_ground_truth(ts_point, cam2, pose), repeats)[0]
+    t_gt_disc = timed(lambda: trace_ground_truth(ts_disc, cam2, pose), repeats)[0]
+    pen = gt.valid & (gt.shadow_fraction > 0.02) & (gt.shadow_fraction < 0.98)
+
+    def render(ts, spp, seed=0):
+        return render_radiance(ts, cam2, pose, RenderSettings(spp=spp, seed=seed))[..., 0]
+
+    ref_point, ref_disc = render(ts_point, 256, 7), render(ts_disc, 256, 7)
+
+    def noise(img, ref):
+        return float(np.sqrt(np.mean((img - ref)[pen] ** 2)))
+
+    # noise over several seeds (563-ish pixels per frame are few)
+    seeds = range(1, 5)
+    n_point = float(np.mean([noise(render(ts_point, 16, k), ref_point) for k in seeds]))
+    n_disc16 = float(np.mean([noise(render(ts_disc, 16, k), ref_disc) for k in seeds]))
+    # noise falls as 1/sqrt(spp) (checked below at the chosen spp)
+    spp_eq = max(16, int(np.ceil(16 * (n_disc16 / n_point) ** 2)))
+    n_disc = float(np.mean([noise(render(ts_disc, spp_eq, k), ref_disc) for k in seeds]))
+    tp, td16, tde = [], [], []
+    for _ in range(repeats):  # interleaved, so drifts of the shared machine cancel
+        tp.append(timed(lambda: render(ts_point, 16), 1)[0])
+        td16.append(timed(lambda: render(ts_disc, 16), 1)[0])
+        tde.append(timed(lambda: render(ts_disc, spp_eq), 1)[0])
+    t_point, t_disc16, t_disc = (float(np.median(v)) for v in (tp, td16, tde))
+    print(f"solar disc (64 directional emitters, 0.35 deg at 1.524 AU) vs point sun, 512x512, "
+          f"sun 10 deg, {pen.sum()} penumbra pixels ({pen.mean():.1%}):")
+    print(f"  point sun 16 spp: {t_point:.3f} s, penumbra noise {n_point:.4f} W m^-2 sr^-1")
+    print(f"  disc sun 16 spp: {t_disc16:.3f} s (ratio {t_disc16 / t_point:.3f} at equal spp), "
+          f"penumbra noise {n_disc16:.4f}")
+    print(f"  disc sun {spp_eq} spp: {t_disc:.3f} s, penumbra noise {n_disc:.4f}; "
+          f"ratio at equal penumbra noise {t_disc / t_point:.2f}")
+    print(f"  ground truth 512x512: point sun {t_gt_point:.3f} s, disc sun with "
+          f"shadow_fraction {t_gt_disc:.3f} s (ratio {t_gt_disc / t_gt_point:.2f})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--fidelity-only", action="store_true",
+                    help="only the reflectance-model and solar-disc figures")
     ap.add_argument("--child-scalar", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child_scalar:
         child_scalar(args.repeats)
+        return
+    if args.fidelity_only:
+        import drjit as dr
+
+        from renderers.backend import set_variant
+
+        variant = set_variant()
+        print(f"landsight render benchmark (fidelity): variant {variant}, "
+              f"{dr.thread_count()} threads")
+        fidelity(dem(1024), args.repeats)
         return
 
     import drjit as dr
@@ -173,6 +279,7 @@ def main() -> None:
               f"spp (per-render overhead dominates small llvm renders)")
     else:
         print(f"scalar_rgb child failed (exit {r.returncode}): {r.stderr.strip()[-300:]}")
+    fidelity(terrains[1024], args.repeats)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2
     print(f"peak memory (max RSS) of this process, 1024^2 and 2048^2 scenes built: "
           f"{peak:.2f} GiB (limit 4 GiB)")

@@ -19,7 +19,14 @@ physically based frame:
   ``max_depth`` on request), a box pixel filter (a pixel integrates its own footprint).
 * Ground truth: one ray per pixel centre through :meth:`TerrainScene.ray_intersect`
   (robust intersections, not Mitsuba AOVs - the AOV ``depth`` is not the range), and a
-  shadow ray from each hit point toward the sun (:meth:`TerrainScene.ray_test`).
+  shadow ray from each hit point toward the sun (:meth:`TerrainScene.ray_test`); with a
+  disc sun also the share of the disc each hit point sees (:mod:`renderers.sun_disc`).
+* Sensor chain (:func:`sensor_dn`): band radiance -> PSF (:mod:`renderers.optics`) ->
+  exposure, fixed or auto (:mod:`renderers.exposure`) -> jitter blur over that exposure
+  -> expected signal -> detector noise (:mod:`renderers.noise`) -> ADC. Auto-exposure
+  meters the PSF-blurred image before the jitter blur (the jitter length depends on the
+  exposure; blur barely moves a high percentile). Without noise, optics and auto-exposure
+  the DN are exactly :func:`renderers.sensor_model.radiance_to_dn` of the radiance.
 
 Determinism: the same scene, spp and seed give the same pixels. With one drjit thread
 renders are bit-identical across runs and processes; with two or more threads about
@@ -35,9 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from renderers.backend import current_variant, is_jit_variant, mitsuba
+from renderers.exposure import ExposureControl, exposed_sensor
 from renderers.frame import NO_LABEL, CameraFrame
+from renderers.noise import NoiseModel, noisy_dn
+from renderers.optics import Optics, apply_jitter, apply_psf
 from renderers.scene import TerrainScene
-from renderers.sensor_model import SensorModel, radiance_to_dn
+from renderers.sensor_model import SensorModel, band_radiance, expected_signal_dn
 from scenes.errors import InputError, require_range
 from scenes.pose import Pose
 
@@ -259,6 +269,7 @@ class GroundTruth:
     shadow: np.ndarray
     label: np.ndarray
     valid: np.ndarray
+    shadow_fraction: np.ndarray | None = None
 
 
 def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
@@ -279,6 +290,8 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     GroundTruth
         ``position_m`` in the scene frame (world = + ``tscene.frame.offset``); NaN in
         the float channels and ``-1`` labels where the pixel ray missed the terrain.
+        With a disc sun (``Sun.disc``) ``shadow_fraction`` is the share of the disc each
+        hit point sees (:func:`renderers.sun_disc.visible_fraction`), else None.
     """
     if method not in ("auto", "jit", "numpy"):
         raise InputError("method", f"must be auto, jit or numpy, got {method!r}")
@@ -305,10 +318,15 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     p_scene[miss] = np.nan
     n[miss] = np.nan
     shadow &= hit
+    fraction = None
+    if tscene.sun is not None and tscene.sun.disc:
+        from renderers.sun_disc import visible_fraction
+
+        fraction = visible_fraction(tscene, p_scene, n, hit).reshape(h, w)
     return GroundTruth(range_m=rng.reshape(h, w), position_m=p_scene.reshape(h, w, 3),
                        normal=n.reshape(h, w, 3), incidence_deg=incidence.reshape(h, w),
                        shadow=shadow.reshape(h, w), label=labels.reshape(h, w),
-                       valid=hit.reshape(h, w))
+                       valid=hit.reshape(h, w), shadow_fraction=fraction)
 
 
 def _trace_numpy(tscene: TerrainScene, camera: CameraModel, pose: Pose):
@@ -397,15 +415,51 @@ def software_versions() -> dict:
             "numpy": np.__version__}
 
 
+def sensor_dn(radiance: np.ndarray, camera: CameraModel, sensor: SensorModel,
+              valid: np.ndarray | None = None, noise: NoiseModel | None = None,
+              exposure: ExposureControl | None = None, optics: Optics | None = None,
+              seed: int = 0) -> tuple[np.ndarray, SensorModel]:
+    """The sensor chain of the module docstring: DN image and the sensor actually used.
+
+    Parameters
+    ----------
+    radiance : ndarray, shape (H, W, 3), W m^-2 sr^-1
+    camera : CameraModel
+        Its IFOV converts the jitter's angular path into pixels.
+    sensor : SensorModel
+        Gain, ADC and (fixed) exposure.
+    valid : ndarray of bool, shape (H, W), optional
+        Pixels metered by auto-exposure (default all).
+    noise, exposure, optics : optional
+        Detector noise, exposure control and optics; None leaves that stage out.
+    seed : int
+        Seed of the temporal noise.
+
+    Returns
+    -------
+    dn : ndarray, shape (H, W), ``sensor.dn_dtype``
+    used : SensorModel
+        ``sensor`` with the exposure that was used.
+    """
+    band = apply_psf(band_radiance(radiance, sensor.band_weights), optics)
+    well = None if noise is None else noise.full_well_dn()
+    used = exposed_sensor(band, sensor, exposure, valid, well)
+    band = apply_jitter(band, optics, used.exposure_s, camera.ifov_mrad)
+    return noisy_dn(expected_signal_dn(band, used), used, noise, seed), used
+
+
 def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
                  sensor: SensorModel | None = None,
-                 settings: RenderSettings | None = None) -> CameraFrame:
+                 settings: RenderSettings | None = None, *,
+                 noise: NoiseModel | None = None, exposure: ExposureControl | None = None,
+                 optics: Optics | None = None) -> CameraFrame:
     """Render one camera frame: radiance, DN and ground truth.
 
     Parameters
     ----------
     tscene : TerrainScene
-        Built with a sun (:func:`renderers.scene.build_scene`).
+        Built with a sun (:func:`renderers.scene.build_scene`); a disc sun adds the
+        ``shadow_fraction`` channel.
     camera : CameraModel
     pose : Pose
         Camera centre and attitude, world frame.
@@ -413,6 +467,12 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
         DN conversion (default :class:`SensorModel()`).
     settings : RenderSettings, optional
         spp, seed, integrator (default 16 spp, seed 0, ``direct``).
+    noise : NoiseModel, optional
+        Detector noise, seeded by ``settings.seed`` (default: noise-free).
+    exposure : ExposureControl, optional
+        Fixed (default) or auto exposure; the exposure used is ``metadata["exposure_s"]``.
+    optics : Optics, optional
+        PSF and jitter blur (default: none).
 
     Returns
     -------
@@ -424,19 +484,25 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     settings = settings or RenderSettings()
     radiance = render_radiance(tscene, camera, pose, settings)
     gt = trace_ground_truth(tscene, camera, pose)
-    dn = radiance_to_dn(radiance, sensor)
+    dn, used = sensor_dn(radiance, camera, sensor, gt.valid, noise, exposure, optics,
+                         settings.seed)
     meta = {
         "pose": pose.to_dict(),
         "sun": tscene.sun.to_dict(),
         "camera": camera.to_dict(),
-        "sensor": sensor.to_dict(),
+        "sensor": used.to_dict(),
+        "exposure_s": used.exposure_s,
+        "exposure": (exposure or ExposureControl()).to_dict(),
+        "noise": None if noise is None else noise.to_dict(),
+        "optics": None if optics is None else optics.to_dict(),
         "render": settings.to_dict(),
         "seed": settings.seed,
         "spp": settings.spp,
         "variant": current_variant(),
         "threads": int(dr.thread_count()),
         "surface": {"reflectance": tscene.surface.reflectance, "albedo": tscene.surface.albedo,
-                    "albedo_map": tscene.surface.albedo_map is not None},
+                    "albedo_map": tscene.surface.albedo_map is not None,
+                    "params": dict(tscene.surface.params)},
         "robust_intersections": tscene.robust,
         "terrain": tscene.terrain.name,
         "terrain_grid": tscene.terrain.grid.to_dict(),
@@ -446,4 +512,5 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     }
     return CameraFrame(radiance=radiance, dn=dn, range_m=gt.range_m, position_m=gt.position_m,
                        normal=gt.normal, incidence_deg=gt.incidence_deg, shadow=gt.shadow,
-                       label=gt.label, valid=gt.valid, scene_frame=tscene.frame, metadata=meta)
+                       label=gt.label, valid=gt.valid, scene_frame=tscene.frame, metadata=meta,
+                       shadow_fraction=gt.shadow_fraction)

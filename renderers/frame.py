@@ -18,9 +18,13 @@ channel             type       meaning
                                :data:`NO_LABEL_EXR` (= 2**32 - 1, i.e. -1 as uint32)
                                where the ray missed or hit a nodata cell
 ``valid``           float32    1 where the pixel ray hit the terrain
+``shadow_fraction`` float32    only with a disc sun (``Sun.disc``): share of the solar
+                               disc visible from the hit point, 0 (umbra) to 1 (fully
+                               lit), :mod:`renderers.sun_disc`; NaN where not valid
 ==================  =========  ==========================================================
 
-Where ``valid`` is 0 the geometric channels are NaN and ``shadow`` is 0. The header
+Where ``valid`` is 0 the geometric channels are NaN and ``shadow`` is 0. With a disc sun
+``shadow`` stays the binary mask of the disc's centre. The header
 ``landsight`` JSON document carries pose, sun, camera and sensor settings, seed, spp,
 integrator, Mitsuba variant, software versions, terrain name and the scene-frame offset.
 :func:`read_frame` returns a :class:`CameraFrame` equal (bit for bit) to the one written.
@@ -42,6 +46,8 @@ from scenes.exr import read_exr, write_exr
 #: The channel names of a camera frame EXR, in order.
 CHANNELS = ("R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z",
             "incidence_deg", "shadow", "label", "valid")
+#: The channel a disc sun adds.
+SHADOW_FRACTION_CHANNEL = "shadow_fraction"
 #: Label stored in the EXR for "no terrain label" (missed ray or nodata cell).
 NO_LABEL_EXR = np.iinfo(np.uint32).max
 #: In memory, :attr:`CameraFrame.label` uses -1 for the same thing.
@@ -79,6 +85,9 @@ class CameraFrame:
         Offset of the scene frame in the world frame.
     metadata : dict
         JSON-compatible provenance (see module docstring).
+    shadow_fraction : ndarray, shape (H, W), float32, optional
+        With a disc sun: share of the solar disc visible from the hit point (0-1,
+        NaN where not valid); None with a point sun.
     """
 
     radiance: np.ndarray
@@ -92,6 +101,7 @@ class CameraFrame:
     valid: np.ndarray
     scene_frame: MeshFrame = field(default_factory=MeshFrame)
     metadata: dict = field(default_factory=dict)
+    shadow_fraction: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         rad = np.asarray(self.radiance, dtype=np.float32)
@@ -114,6 +124,11 @@ class CameraFrame:
             if a.shape != want:
                 raise InputError(name, f"must have shape {want}, got {a.shape}")
             object.__setattr__(self, name, a)
+        if self.shadow_fraction is not None:
+            sf = np.asarray(self.shadow_fraction, np.float32)
+            if sf.shape != shape:
+                raise InputError("shadow_fraction", f"must have shape {shape}, got {sf.shape}")
+            object.__setattr__(self, "shadow_fraction", sf)
         # JSON-normalise now (tuples -> lists, numpy scalars -> numbers) so that a frame read
         # back from its EXR header compares equal to the one written
         object.__setattr__(self, "metadata",
@@ -136,6 +151,9 @@ class CameraFrame:
             a, b = getattr(self, name), getattr(other, name)
             if a.dtype != b.dtype or a.shape != b.shape or a.tobytes() != b.tobytes():
                 return False
+        a, b = self.shadow_fraction, other.shadow_fraction
+        if (a is None) != (b is None) or (a is not None and a.tobytes() != b.tobytes()):
+            return False
         return self.scene_frame == other.scene_frame and self.metadata == other.metadata
 
     __hash__ = None  # type: ignore[assignment]
@@ -152,7 +170,7 @@ def _jsonable(obj):
 
 
 def frame_channels(frame: CameraFrame) -> dict[str, np.ndarray]:
-    """The EXR channels of ``frame`` (names as :data:`CHANNELS`)."""
+    """The EXR channels of ``frame`` (names as :data:`CHANNELS`, plus ``shadow_fraction``)."""
     ch = {"R": frame.radiance[..., 0], "G": frame.radiance[..., 1], "B": frame.radiance[..., 2],
           "DN": frame.dn.astype(np.uint32), "range": frame.range_m}
     for i, axis in enumerate("XYZ"):
@@ -163,7 +181,10 @@ def frame_channels(frame: CameraFrame) -> dict[str, np.ndarray]:
     ch["shadow"] = frame.shadow.astype(np.float32)
     ch["label"] = frame.label.view(np.uint32)  # -1 -> 2**32 - 1 (NO_LABEL_EXR)
     ch["valid"] = frame.valid.astype(np.float32)
-    return {name: np.ascontiguousarray(ch[name]) for name in CHANNELS}
+    out = {name: np.ascontiguousarray(ch[name]) for name in CHANNELS}
+    if frame.shadow_fraction is not None:
+        out[SHADOW_FRACTION_CHANNEL] = np.ascontiguousarray(frame.shadow_fraction)
+    return out
 
 
 def write_frame(frame: CameraFrame, path: str | os.PathLike) -> Path:
@@ -202,6 +223,7 @@ def read_frame(path: str | os.PathLike) -> CameraFrame:
         valid=ch["valid"] > 0.5,
         scene_frame=MeshFrame(**{k: float(v) for k, v in offset.items()}),
         metadata=meta,
+        shadow_fraction=ch.get(SHADOW_FRACTION_CHANNEL),
     )
 
 

@@ -1,10 +1,10 @@
 """Surface reflectance models, chosen by name: the registry of Mitsuba BSDFs.
 
 :class:`scenes.surface.Surface` names its model (``reflectance``); this module maps the
-name to a factory that returns the Mitsuba BSDF description. Only ``"lambert"``
-(Mitsuba's ``diffuse``) is implemented here. Regolith models (Lommel-Seeliger,
-lunar-Lambert, Hapke) are added later as Python ``mi.BSDF`` plugins: register them
-with :func:`register_reflectance` and nothing else has to change.
+name to a factory that returns the Mitsuba BSDF description. ``"lambert"`` is
+Mitsuba's ``diffuse``; the regolith models (``"lommel-seeliger"``, ``"lunar-lambert"``,
+``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`renderers.regolith`, registered
+at import through :func:`register_reflectance` like any further model would be.
 
 An albedo map (``Surface.albedo_map``, one value per terrain cell) is carried on the
 mesh as the per-vertex attribute :data:`ALBEDO_ATTRIBUTE` (one vertex per cell
@@ -66,3 +66,8 @@ def bsdf_dict(surface: Surface) -> dict:
 
 
 register_reflectance("lambert", lambert_bsdf)
+
+# the regolith models (imported last: renderers.regolith uses this module's helpers)
+from renderers import regolith as _regolith  # noqa: E402
+
+_regolith.register_all()

@@ -4,7 +4,9 @@ World and scene frames are as in :mod:`scenes.grid` and :mod:`renderers.mesh`
 (scene = world - ``frame.offset``). The sun is a ``directional`` emitter whose
 ``direction`` is minus the unit vector toward the sun (:attr:`scenes.sun.Sun.direction`),
 with ``irradiance`` = the sun's irradiance in W/m^2 (so a horizontal Lambertian plane of
-albedo ``a`` has radiance ``a E sin(el) / pi``). The sky term is a ``constant``
+albedo ``a`` has radiance ``a E sin(el) / pi``); a disc sun (``Sun.disc``) is
+:data:`renderers.sun_disc.DISC_SAMPLES` directional emitters ``sun_000``... over the disc,
+each with ``E / N`` (:mod:`renderers.sun_disc`). The sky term is a ``constant``
 environment of radiance ``sky_fraction E / pi`` (irradiance ``sky_fraction E`` on an
 unobstructed horizontal plane). The surface BSDF is chosen by name through
 :mod:`renderers.reflectance`; an albedo map rides on the mesh as a vertex attribute.
@@ -38,6 +40,7 @@ def bsdf_dict(surface: Surface) -> dict:
 
 
 def sun_emitter_dict(sun: Sun) -> dict:
+    """The point sun: one ``directional`` emitter (see :mod:`renderers.sun_disc` for the disc)."""
     mi = mitsuba()
     d = -sun.direction
     return {"type": "directional", "direction": mi.ScalarVector3f(*map(float, d)),
@@ -67,19 +70,35 @@ class TerrainScene:
     extra: dict = field(default_factory=dict)
 
     def set_sun(self, sun: Sun) -> None:
-        """Move the sun without rebuilding the scene (7x faster than a reload)."""
+        """Move the sun without rebuilding the scene (7x faster than a reload).
+
+        A disc sun moves all of its emitters; switching between a point and a disc sun
+        (``Sun.disc``) or changing the disc's size needs a rebuild.
+        """
         if self.sun is None:
             raise InputError("sun", "scene was built without a sun; rebuild with one")
+        if sun.disc != self.sun.disc or (
+                sun.disc and sun.angular_diameter_deg != self.sun.angular_diameter_deg):
+            raise InputError("sun", "a point sun and a disc sun (or discs of different "
+                                    "size) need different scenes; rebuild with build_scene")
         mi = mitsuba()
         params = mi.traverse(self.scene)
-        key = next(k for k in params.keys() if k.endswith("to_world") and "sun" in k)
-        d = -sun.direction
-        up = [0.0, 0.0, 1.0] if abs(d[2]) < 0.999 else [0.0, 1.0, 0.0]
-        params[key] = mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=list(map(float, d)),
-                                                     up=up)
-        irr = next((k for k in params.keys() if "sun" in k and "irradiance" in k), None)
-        if irr is not None:
-            params[irr] = type(params[irr])(float(sun.irradiance_w_m2))
+        if sun.disc:
+            from renderers.sun_disc import disc_directions
+
+            keys = sorted(k for k in params.keys()
+                          if k.startswith("sun_") and k.endswith("to_world"))
+            dirs = disc_directions(sun, len(keys))
+        else:
+            keys = [next(k for k in params.keys() if k.endswith("to_world") and "sun" in k)]
+            dirs = sun.direction[None, :]
+        for key, s in zip(keys, dirs, strict=True):
+            d = -s
+            up = [0.0, 0.0, 1.0] if abs(d[2]) < 0.999 else [0.0, 1.0, 0.0]
+            params[key] = mi.ScalarTransform4f().look_at(origin=[0, 0, 0],
+                                                         target=list(map(float, d)), up=up)
+        for irr in (k for k in params.keys() if k.startswith("sun") and "irradiance" in k):
+            params[irr] = type(params[irr])(float(sun.irradiance_w_m2) / len(keys))
         sky = next((k for k in params.keys() if k.startswith("sky.") and "radiance" in k), None)
         if sky is not None:
             params[sky] = type(params[sky])(float(sun.sky_fraction * sun.irradiance_w_m2 / np.pi))
@@ -221,7 +240,12 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
     if robust:
         desc["embree_use_robust_intersections"] = True
     if sun is not None:
-        desc["sun"] = sun_emitter_dict(sun)
+        if sun.disc:
+            from renderers.sun_disc import emitter_dicts
+
+            desc.update(emitter_dicts(sun))
+        else:
+            desc["sun"] = sun_emitter_dict(sun)
         if sun.sky_fraction > 0:
             desc["sky"] = {"type": "constant", "radiance": {
                 "type": "rgb", "value": float(sun.sky_fraction * sun.irradiance_w_m2 / np.pi)}}

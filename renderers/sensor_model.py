@@ -1,8 +1,10 @@
 """The camera's sensor: from linear radiance to digital numbers (DN).
 
-The chain is split into small steps so that the radiometric-fidelity issue can
-insert its stages (photon/read noise, blur, auto-exposure) between them without
-touching callers:
+The chain is split into small steps so that the radiometric-fidelity stages slot in
+between them without touching callers (:func:`renderers.camera.sensor_dn`): the PSF
+and jitter blur of :mod:`renderers.optics` act on the band radiance, auto-exposure
+(:mod:`renderers.exposure`) sets ``exposure_s``, and :mod:`renderers.noise` replaces
+step 3 by shot/read/dark noise, fixed pattern and the full well before the ADC:
 
 1. :func:`band_radiance` - RGB radiance (W m^-2 sr^-1) to the sensor's single band
    (a weighted sum; default equal weights, a project choice for a panchromatic camera).

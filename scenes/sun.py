@@ -36,6 +36,10 @@ class Sun:
         Weak diffuse sky term as a fraction of the direct irradiance, in [0, 1).
     distance_au : float
         Heliocentric distance (AU), sets the solar disc's angular size.
+    disc : bool
+        Render the sun as a disc of :attr:`angular_diameter_deg` (penumbrae, and the
+        ``shadow_fraction`` ground truth; :mod:`renderers.sun_disc`) instead of a
+        point at infinity (hard shadows, the default).
     """
 
     elevation_deg: float = 30.0
@@ -43,6 +47,7 @@ class Sun:
     irradiance_w_m2: float = MARS_SOLAR_IRRADIANCE_W_M2
     sky_fraction: float = 0.0
     distance_au: float = 1.524
+    disc: bool = False
 
     def __post_init__(self) -> None:
         require_range("sun_elevation_deg", self.elevation_deg, 0.0, 90.0, low_inclusive=False)
@@ -52,6 +57,7 @@ class Sun:
         require_range("irradiance_w_m2", self.irradiance_w_m2, 0.0, None, low_inclusive=False)
         require_range("sky_fraction", self.sky_fraction, 0.0, 1.0, high_inclusive=False)
         require_range("distance_au", self.distance_au, 0.0, None, low_inclusive=False)
+        object.__setattr__(self, "disc", bool(self.disc))
 
     @property
     def direction(self) -> np.ndarray:
@@ -67,4 +73,4 @@ class Sun:
     def to_dict(self) -> dict:
         return {"elevation_deg": self.elevation_deg, "azimuth_deg": self.azimuth_deg,
                 "irradiance_w_m2": self.irradiance_w_m2, "sky_fraction": self.sky_fraction,
-                "distance_au": self.distance_au}
+                "distance_au": self.distance_au, "disc": self.disc}

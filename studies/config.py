@@ -101,7 +101,8 @@ class CameraConfig(_Strict):
     # reproduce the noise-free Lambertian camera
     reflectance: Literal["lambert", "lommel-seeliger", "lunar-lambert", "hapke"] = "lambert"
     reflectance_params: dict[str, float | str] = {}
-    regolith_preset: Literal["moon", "mars"] | None = None  # albedo too, unless albedo is set
+    regolith_preset: Literal["moon", "mars"] | None = None
+    preset_albedo: bool = True  # with a preset: its albedo (true) or `albedo` (false)
     noise: bool = False
     gain_e_per_dn: Annotated[float, Field(gt=0)] = 4.0
     read_noise_e: Annotated[float, Field(ge=0)] = 10.0

@@ -421,11 +421,10 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
               config.sun.sky_fraction, distance_au=config.sun.distance_au, disc=config.sun.disc)
     from renderers.regolith import make_surface
 
-    cc = config.sensors.camera  # the preset's albedo unless albedo is set in the config
+    cc = config.sensors.camera
     surface: Surface = make_surface(
-        cc.reflectance, cc.albedo if ("albedo" in cc.model_fields_set or cc.regolith_preset
-                                      is None) else None, cc.reflectance_params,
-        cc.regolith_preset)
+        cc.reflectance, None if (cc.regolith_preset and cc.preset_albedo) else cc.albedo,
+        cc.reflectance_params, cc.regolith_preset)
     ts = build_scene(terrain, sun, surface)
     ctx = SampleContext(terrain=terrain, scene=ts, lander=lander,
                         truth=ground_truth(terrain, lander))

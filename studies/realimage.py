@@ -25,6 +25,31 @@ outcrop are a difference no reflectance model can explain: correlations measure 
 and shadows only. The dataset's image and acquisition geometry are not given in the
 data's SOURCES.md, so the fitted sun is this example's result, not a catalogued value.
 
+What the fit can and cannot tell: the sun **azimuth** is sharply determined (the
+correlation changes sign across it), the **elevation** hardly: to first order in the
+slopes every model's shading is ``a + b (grad z . s_h)`` whatever the elevation, and a
+correlation is blind to ``a`` and ``b``. Only cast shadows and second-order terms depend
+on it, and on this gentle ground the correlation varies by less than 0.01 for
+elevations from 5 to 60 deg (measured), so the fitted elevation is one point of a broad
+plateau. Model differences (a few 0.001 in r) are of the same size as the spread of
+the correlation between quadrants of the footprint (:func:`quadrant_correlations`).
+
+Result on this data (320 x 320 m footprint at 1 m, 4 spp, llvm_ad_rgb; the figure is
+``docs/img/gale_fit.png``), sun azimuth / elevation in degrees and Pearson r:
+
+================  =======  =========  ======
+model             azimuth  elevation  r
+================  =======  =========  ======
+lambert           331.64   15.61      0.3655
+lommel-seeliger   331.32   89.00      0.3681
+lunar-lambert     331.35   21.04      0.3618
+hapke             331.24   14.32      0.3632
+================  =======  =========  ======
+
+The azimuth agrees between models to 0.4 deg and with a render-free first-order
+estimate (regression of the image on the DEM gradients, 331.2 deg); the elevations are
+points on the plateau described above.
+
 Usage: ``.venv/bin/python -m studies.realimage [--out docs/img/gale_fit.png]``
 """
 
@@ -222,6 +247,13 @@ def block_mean(a: np.ndarray, k: int) -> np.ndarray:
     return a[:h, :w].reshape(h // k, k, w // k, k).mean(axis=(1, 3))
 
 
+def quadrant_correlations(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Correlations of ``a`` and ``b`` on the four quadrants of the footprint, shape (4,)."""
+    h, w = a.shape[0] // 2, a.shape[1] // 2
+    return np.array([correlation(a[r:r + h, c:c + w], b[r:r + h, c:c + w])
+                     for r in (0, h) for c in (0, w)])
+
+
 def correlation(a: np.ndarray, b: np.ndarray) -> float:
     """Pearson correlation of two images over the pixels finite in both."""
     m = np.isfinite(a) & np.isfinite(b)
@@ -357,7 +389,7 @@ def write_figure(real: np.ndarray, rendered: np.ndarray, path: Path, title: str)
     import matplotlib.pyplot as plt
 
     zr, zm = standardise(real), standardise(rendered)
-    fig, axes = plt.subplots(1, 3, figsize=(9.6, 3.5), dpi=80)
+    fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.3), dpi=64)
     for ax, img, name, cmap, lim in ((axes[0], zr, "HiRISE (real)", "gray", 2.5),
                                      (axes[1], zm, "rendered", "gray", 2.5),
                                      (axes[2], zr - zm, "real - rendered", "RdBu_r", 3.0)):
@@ -368,7 +400,7 @@ def write_figure(real: np.ndarray, rendered: np.ndarray, path: Path, title: str)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=64)
     plt.close(fig)
     return path
 
