@@ -14,6 +14,8 @@ Every product is written atomically into the sample folder (see :mod:`studies.st
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -404,30 +406,83 @@ def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) 
     return {"metrics": metrics, "descent": rows}
 
 
-def run_sample(sample: Sample, sdir: Path) -> dict:
-    """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``
-    (and ``descent``, one row per step, for a descent)."""
+def make_sun(config: StudyConfig) -> Sun:
+    sc = config.sun
+    return Sun(sc.elevation_deg, sc.azimuth_deg, sc.irradiance_w_m2, sc.sky_fraction,
+               distance_au=sc.distance_au, disc=sc.disc)
+
+
+def _world_key(config: StudyConfig) -> str:
+    """Everything the world (terrain, scene, truth) depends on; the sun's direction is
+    left out because :meth:`renderers.scene.TerrainScene.set_sun` moves it in place."""
+    from studies.provenance import canonical_json
+
+    cc = config.sensors.camera
+    surface = {k: getattr(cc, k) for k in ("reflectance", "reflectance_params",
+                                            "regolith_preset", "preset_albedo", "albedo")}
+    sun = config.sun.model_dump(mode="json")
+    sun.pop("elevation_deg")
+    sun.pop("azimuth_deg")
+    return canonical_json({"terrain": config.terrain.model_dump(mode="json"),
+                           "lander": config.lander.model_dump(mode="json"),
+                           "surface": surface, "sun": sun})
+
+
+def build_world(config: StudyConfig) -> SampleContext:
+    """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample."""
     from hazard.lander import LanderSpec
     from hazard.truth import ground_truth
+    from renderers.regolith import make_surface
     from renderers.scene import build_scene
 
-    config = sample.config
-    sdir = Path(sdir)
-    seed = sample_seed(config.seed, sample.index)
     terrain = make_terrain(config.terrain)
     lander = LanderSpec(config.lander.footprint_m, config.lander.slope_limit_deg,
                         config.lander.obstacle_limit_m)
-    sun = Sun(config.sun.elevation_deg, config.sun.azimuth_deg, config.sun.irradiance_w_m2,
-              config.sun.sky_fraction, distance_au=config.sun.distance_au, disc=config.sun.disc)
-    from renderers.regolith import make_surface
-
     cc = config.sensors.camera
     surface: Surface = make_surface(
         cc.reflectance, None if (cc.regolith_preset and cc.preset_albedo) else cc.albedo,
         cc.reflectance_params, cc.regolith_preset)
-    ts = build_scene(terrain, sun, surface)
-    ctx = SampleContext(terrain=terrain, scene=ts, lander=lander,
-                        truth=ground_truth(terrain, lander))
+    ts = build_scene(terrain, make_sun(config), surface)
+    return SampleContext(terrain=terrain, scene=ts, lander=lander,
+                         truth=ground_truth(terrain, lander))
+
+
+class _WorldMemo(threading.local):
+    """The last few worlds built by this thread, by :func:`_world_key`.
+
+    Samples of a sweep over sun, altitude, sensors or rules share one world: building
+    the BVH and the ground truth once instead of per sample is most of a small
+    sample's time. Thread-local, because a world's scene is changed in place (the sun),
+    and bounded, because a world holds a whole scene.
+    """
+
+    def __init__(self, size: int = 2) -> None:
+        self.size = size
+        self.items: OrderedDict[str, SampleContext] = OrderedDict()
+
+    def get(self, config: StudyConfig) -> SampleContext:
+        key = _world_key(config)
+        ctx = self.items.pop(key, None)
+        if ctx is None:
+            ctx = build_world(config)
+            while len(self.items) >= self.size:
+                self.items.popitem(last=False)
+        else:
+            ctx.scene.set_sun(make_sun(config))
+        self.items[key] = ctx
+        return ctx
+
+
+_WORLDS = _WorldMemo()
+
+
+def run_sample(sample: Sample, sdir: Path) -> dict:
+    """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``
+    (and ``descent``, one row per step, for a descent)."""
+    config = sample.config
+    sdir = Path(sdir)
+    seed = sample_seed(config.seed, sample.index)
+    ctx = _WORLDS.get(config)
     if config.descent is not None:
         return {"seed": seed, **run_descent(config, ctx, seed, sdir)}
     return {"seed": seed, "metrics": run_frame(config, ctx, seed, sdir)}

@@ -98,3 +98,36 @@ def test_truth_labels_on_the_fused_grid(tmp_path, variant):
         else:
             assert ch["label"][r, c] == 2**32 - 1
     assert meta["sensor"] == "truth" and set(ch) >= {"T", "safe", "shadow", "label", "unknown"}
+
+
+def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant):
+    import numpy as np
+
+    from renderers.backend import set_thread_count
+    from scenes.exr import read_exr
+    from studies.config import Sample
+    from studies.pipeline import _world_key, _WorldMemo, run_frame, sample_seed
+
+    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc["spacecraft"] = {"altitude_m": 120.0}
+    doc["sweep"] = {"sun.elevation_deg": [20.0, 50.0]}
+    samples = expand_sweep(parse_study(doc))
+    a, b = (s.config for s in samples)
+    assert _world_key(a) == _world_key(b)  # the sun's direction is not part of the world
+    assert _world_key(a) != _world_key(a.model_copy(update={"sensors": a.sensors.model_copy(
+        update={"camera": a.sensors.camera.model_copy(update={"albedo": 0.3})})}))
+    set_thread_count(1)  # bit-identical renders need one thread (MITSUBA-NOTES.md)
+    try:
+        reused, fresh = _WorldMemo(), _WorldMemo()
+        reused.get(a)  # the world is built under the first sun, then moved to the second
+        for name, memo in (("reused", reused), ("fresh", fresh)):
+            out = tmp_path / name
+            out.mkdir()
+            s: Sample = samples[1]
+            run_frame(b, memo.get(b), sample_seed(0, s.index), out)
+        ch_r, _ = read_exr(tmp_path / "reused" / "camera.exr")
+        ch_f, _ = read_exr(tmp_path / "fresh" / "camera.exr")
+        for name in ("R", "DN", "shadow", "range"):
+            np.testing.assert_array_equal(ch_r[name], ch_f[name])
+    finally:
+        set_thread_count(2)
