@@ -371,14 +371,10 @@ def check_out_dir(out: str) -> Path:
 
 def load_terrain(req: SceneRequest):
     """The terrain of a request (procedural or DEM); raises InputError on bad input."""
-    if req.dem is not None:
-        from scenes.dem import load_dem
+    from scenes.source import load_terrain as terrain_from
 
-        return load_dem(req.dem)
-    from scenes.procedural import generate
-
-    return generate(req.terrain_kind, seed=req.seed, size_cells=req.terrain_size,
-                    cell_size_m=req.cell_size_m)
+    return terrain_from(req.terrain_kind, req.dem, seed=req.seed, size_cells=req.terrain_size,
+                        cell_size_m=req.cell_size_m)
 
 
 def setup_backend(req: SceneRequest) -> str:
