@@ -64,9 +64,18 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
             out[name] = np.ascontiguousarray(a.astype(np.float32))
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
               META_ATTRIBUTE: json.dumps(metadata or {}, sort_keys=True, default=_json_default)}
+    _use_all_cores()
     with atomic_path(path, suffix=".tmp.exr") as tmp:
         OpenEXR.File(header, out).write(tmp)
     return path
+
+
+def _use_all_cores() -> None:
+    """Let OpenEXR compress line blocks on every core (its default is one thread): ZIP
+    compression of a camera frame otherwise costs about as much as rendering it."""
+    if OpenEXR.global_thread_count() == 0:
+        OpenEXR.set_global_thread_count(len(os.sched_getaffinity(0)) if hasattr(
+            os, "sched_getaffinity") else (os.cpu_count() or 1))
 
 
 def read_exr(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:

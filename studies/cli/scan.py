@@ -238,16 +238,12 @@ def _terrain(req: ScanRequest):
 
 
 def _backend(req: ScanRequest) -> str:
-    from renderers.backend import BackendError, is_jit_variant, set_variant
+    from renderers.backend import BackendError, set_variant
 
     try:
-        variant = set_variant(req.variant, threads=req.threads)
+        return set_variant(req.variant, threads=req.threads)
     except BackendError as exc:
         raise InputError("--variant", str(exc)) from None
-    if not is_jit_variant(variant):
-        raise InputError("--variant", f"range scans need llvm_ad_rgb or cuda_ad_rgb, not "
-                                      f"{variant} (install libllvm19 for llvm_ad_rgb)")
-    return variant
 
 
 def _run(args: argparse.Namespace) -> int:
