@@ -219,6 +219,29 @@ def aggregated_centroid(strengths: np.ndarray, term_sets: np.ndarray,
     """Exact ``(area, centroid)`` (N,) of the aggregated output, integrated interval by
     interval (arguments as :func:`aggregated_polyline`; centroid NaN where area is 0)."""
     w = _check_strengths(strengths, term_sets)
+    n_terms, n = w.shape
+    # Cells whose terms all fire fully or not at all (deep inside a set's core: most
+    # cells of a real map) share a handful of patterns; integrate each pattern once.
+    crisp = np.all((w == 0.0) | (w == 1.0), axis=0)
+    if n_terms <= 62 and crisp.sum() > 256:
+        codes = (w[:, crisp] > 0.0).T.astype(np.int64) @ (np.int64(1) << np.arange(n_terms))
+        patterns, inverse = np.unique(codes, return_inverse=True)
+        bits = ((patterns[:, None] >> np.arange(n_terms)) & 1).astype(np.float64)
+        a_p, c_p = _integrate(np.ascontiguousarray(bits.T), term_sets, geometry, implication,
+                              aggregation)
+        area, centroid = np.empty(n), np.empty(n)
+        area[crisp], centroid[crisp] = a_p[inverse], c_p[inverse]
+        if (~crisp).any():
+            area[~crisp], centroid[~crisp] = _integrate(
+                np.ascontiguousarray(w[:, ~crisp]), term_sets, geometry, implication,
+                aggregation)
+        return area, centroid
+    return _integrate(w, term_sets, geometry, implication, aggregation)
+
+
+def _integrate(w: np.ndarray, term_sets: np.ndarray, geometry: OutputGeometry,
+               implication: str, aggregation: str) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ``(area, centroid)`` of strengths ``w`` given as (T, N)."""
     area = np.zeros(w.shape[1])
     moment = np.zeros(w.shape[1])
     for y, mu in _interval_vertices(w, term_sets, geometry, implication, aggregation):

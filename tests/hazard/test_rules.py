@@ -86,6 +86,19 @@ def test_table1_matches_skfuzzy_at_set_boundaries(table1):
     assert np.max(np.abs(res.output - ref)) < 1e-3
 
 
+def test_crisp_cells_fast_path_matches_skfuzzy(table1):
+    # a map is mostly cells deep inside set cores (strengths exactly 0 or 1), which the
+    # engine integrates once per pattern: repeat the boundary grid 40 times (> 256 crisp
+    # cells) and compare with scikit-fuzzy on the distinct inputs
+    s_pts = [0.0, 2.0, 12.0, 20.0, 45.0, 7.5, 4.99, 10.01]
+    r_pts = [0.0, 0.1, 0.4, 0.6, 2.0, 0.25, 0.334]
+    slope, rough = (a.ravel() for a in np.meshgrid(s_pts, r_pts))
+    sim = _skfuzzy_system(table1, {"slope_deg": 0.01, "roughness_m": 0.001, "output": 0.01})
+    ref = _skfuzzy_run(sim, {"slope_deg": slope, "roughness_m": rough})
+    res = table1.infer({"slope_deg": np.tile(slope, 40), "roughness_m": np.tile(rough, 40)})
+    assert np.max(np.abs(res.output - np.tile(ref, 40))) < 1e-3
+
+
 def test_camera_rules_match_skfuzzy():
     rb = load_rule_base("camera", intensity_scale=255.0)
     v = np.round(np.concatenate([np.random.default_rng(1).uniform(0, 40, 1500),
