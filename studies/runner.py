@@ -38,6 +38,16 @@ class RunSummary:
     failures: list = field(default_factory=list)
 
 
+def _limit_library_threads(threads: int) -> None:
+    """Keep OpenCV's and OpenEXR's thread pools within the sample's thread budget, so
+    that one-thread Dask workers sharing a machine do not oversubscribe its cores."""
+    import cv2
+    import OpenEXR
+
+    cv2.setNumThreads(int(threads))
+    OpenEXR.set_global_thread_count(int(threads) if threads > 1 else 0)
+
+
 def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
                    threads: int = 1) -> dict:
     """Run one sample in this process and write its files; never raises for sample errors.
@@ -62,6 +72,7 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
     t0 = time.perf_counter()
     try:
         used_variant = set_variant(variant, threads=threads)
+        _limit_library_threads(threads)
         record = run_sample(sample, sdir)
         seconds = time.perf_counter() - t0
         record = {"sample_id": sid, "index": sample.index, "overrides": sample.overrides,
