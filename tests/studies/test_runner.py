@@ -112,8 +112,10 @@ def test_bad_study_writes_nothing(tmp_path, capsys):
 
 
 def test_sigkill_midway_then_resume(tmp_path):
+    elevations = [float(e) for e in range(10, 70, 5)]  # 12 samples
     text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
-                        '"sun.elevation_deg" = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]')
+                        f'"sun.elevation_deg" = {elevations}')
+    text = text.replace("resolution_px = 48\nspp = 2", "resolution_px = 160\nspp = 8")
     study = _write_study(tmp_path, text)
     out = tmp_path / "k"
     cmd = [sys.executable, "-m", "studies", "run", str(study), "--out", str(out),
@@ -122,11 +124,11 @@ def test_sigkill_midway_then_resume(tmp_path):
                             stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 240
     while time.time() < deadline and len(list(out.glob("samples/*/record.json"))) < 2:
-        time.sleep(0.2)
+        time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its Dask workers, mid-study
     proc.wait()
     finished = sorted(out.glob("samples/*/record.json"))
-    assert 2 <= len(finished) < 6
+    assert 2 <= len(finished) < len(elevations)
     before = {p.parent.name: p.stat().st_mtime_ns for p in finished}
     for f in out.rglob("*.exr"):  # every file left under its final name reads back
         if not f.name.startswith("."):  # .NAME.*.tmp.exr: a write the kill interrupted
@@ -135,9 +137,9 @@ def test_sigkill_midway_then_resume(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     assert f"{len(before)} already done" in r.stdout
     after = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("samples/*/record.json")}
-    assert len(after) == 6
+    assert len(after) == len(elevations)
     assert all(after[k] == v for k, v in before.items())  # nothing recomputed
-    assert len(pd.read_csv(out / "manifest.csv")) == 6
+    assert len(pd.read_csv(out / "manifest.csv")) == len(elevations)
     assert not list(out.rglob(".*.tmp*"))  # the rerun swept interrupted writes away
 
 
