@@ -80,6 +80,13 @@ finished when its `record.json` exists.
     (share of the cell in camera shadow), `unknown`, `label` (terrain label at the
     cell centre: 0 ground, 1.. craters, 1000000.. rocks, 4294967295 none).
 
+For a study with a `[descent]` section each sample is a descent: the files above
+are those of its final step, `descent.csv` has one row per step (altitude, spacecraft
+position, target, each sensor's certainty, coverage, missed-hazard and false-alarm
+rates, the site chosen and whether it is truly safe), and with `save_steps = true`
+every step's files are in `steps/NN/`. With the solar disc on, `camera.exr` also has
+`shadow_fraction` (visible share of the sun's disc, 0-1).
+
 All maps are on north-up grids: row 0 is north; the header's `grid` gives the
 top-left corner (`origin_x_m`, `origin_y_m`) and `cell_size_m`, in metres.
 """
