@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from scenes.errors import InputError
+from studies.cli.options import integer, number
 
 TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 SENSORS = ("lidar", "radar")
@@ -121,28 +122,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 # --- option checks ------------------------------------------------------------------------
-def _number(value, option: str, low=None, high=None, low_inclusive=True) -> float:
-    v = require_range(option, value, low, high, low_inclusive=low_inclusive)
-    if not np.isfinite(v):
-        raise InputError(option, f"must be a finite number, got {value!r}")
-    return v
-
-
-def _integer(value, option: str, low: int, high: int) -> int:
-    try:
-        v = int(str(value), 10)
-    except ValueError:
-        raise InputError(option, f"must be an integer in [{low}, {high}], got {value!r}") from None
-    if not low <= v <= high:
-        raise InputError(option, f"must be an integer in [{low}, {high}], got {value!r}")
-    return v
-
-
 def _beams(value: str) -> tuple[int, int]:
     parts = str(value).lower().split("x")
     if len(parts) not in (1, 2):
         raise InputError("--beams", f"must be N or ROWSxCOLS, got {value!r}")
-    n = [_integer(p, "--beams", 1, 4096) for p in parts]
+    n = [integer(p, "--beams", 1, 4096) for p in parts]
     return (n[0], n[0]) if len(n) == 1 else (n[0], n[1])
 
 
@@ -185,43 +169,43 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
         if kind not in TERRAIN_KINDS:
             raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, "
                                           f"got {kind!r}")
-    size = _integer(args.terrain_size, "--terrain-size", 2, 16384)
-    tcell = _number(args.terrain_cell_size, "--terrain-cell-size", 0.0, None, False)
-    seed = _integer(args.seed, "--seed", 0, 2**32 - 1)
-    tseed = seed if args.terrain_seed is None else _integer(args.terrain_seed, "--terrain-seed",
+    size = integer(args.terrain_size, "--terrain-size", 2, 16384)
+    tcell = number(args.terrain_cell_size, "--terrain-cell-size", 0.0, None, False)
+    seed = integer(args.seed, "--seed", 0, 2**32 - 1)
+    tseed = seed if args.terrain_seed is None else integer(args.terrain_seed, "--terrain-seed",
                                                             0, 2**32 - 1)
-    altitude = _number(args.altitude, "--altitude", 0.0, None, False)
-    x = None if args.x is None else _number(args.x, "--x")
-    y = None if args.y is None else _number(args.y, "--y")
-    attitude = Attitude(_number(args.roll, "--roll"), _number(args.pitch, "--pitch"),
-                        _number(args.yaw, "--yaw"))
-    kw = {"jitter_deg": _number(args.jitter_deg, "--jitter-deg", 0.0, 10.0)}
+    altitude = number(args.altitude, "--altitude", 0.0, None, False)
+    x = None if args.x is None else number(args.x, "--x")
+    y = None if args.y is None else number(args.y, "--y")
+    attitude = Attitude(number(args.roll, "--roll"), number(args.pitch, "--pitch"),
+                        number(args.yaw, "--yaw"))
+    kw = {"jitter_deg": number(args.jitter_deg, "--jitter-deg", 0.0, 10.0)}
     if args.beams is not None:
         kw["rows"], kw["cols"] = _beams(args.beams)
     if args.fov_deg is not None:
-        kw["fov_x_deg"] = kw["fov_y_deg"] = _number(args.fov_deg, "--fov-deg", 0.0, 170.0,
+        kw["fov_x_deg"] = kw["fov_y_deg"] = number(args.fov_deg, "--fov-deg", 0.0, 170.0,
                                                     False)
     if args.subrays is not None:
-        kw["subrays"] = _integer(args.subrays, "--subrays", 1, 65536)
+        kw["subrays"] = integer(args.subrays, "--subrays", 1, 65536)
     if args.noise_m is not None:
-        kw["noise_m"] = _number(args.noise_m, "--noise-m", 0.0)
+        kw["noise_m"] = number(args.noise_m, "--noise-m", 0.0)
     try:
         if sensor == "lidar":
-            kw["divergence_mrad"] = _number(args.divergence_mrad, "--divergence-mrad", 0.0,
+            kw["divergence_mrad"] = number(args.divergence_mrad, "--divergence-mrad", 0.0,
                                             None, False)
             model = LidarModel(return_mode=args.return_mode, **kw)
         else:
-            kw["beamwidth_deg"] = _number(args.beamwidth_deg, "--beamwidth-deg", 0.0, 60.0,
+            kw["beamwidth_deg"] = number(args.beamwidth_deg, "--beamwidth-deg", 0.0, 60.0,
                                           False)
             model = RadarModel(range_mode=args.return_mode, **kw)
     except InputError as exc:
         raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
-    cell = _number(args.cell_size, "--cell-size", 0.0, None, False)
+    cell = number(args.cell_size, "--cell-size", 0.0, None, False)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"'{out}' exists and is not a folder")
     threads = getattr(args, "threads", None)
-    threads = None if threads is None else _integer(threads, "--threads", 1, 4096)
+    threads = None if threads is None else integer(threads, "--threads", 1, 4096)
     return ScanRequest(sensor=sensor, model=model, terrain_kind=kind,
                        dem=None if args.dem is None else Path(args.dem), terrain_size=size,
                        terrain_cell_m=tcell, terrain_seed=tseed, altitude_m=altitude, x_m=x,
