@@ -76,7 +76,8 @@ def save_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
     """Write ``fig`` as a PNG (white background) and return the path."""
     path = Path(path)
     with matplotlib.rc_context(_STYLE):
-        fig.savefig(path, format="png", dpi=dpi, facecolor="white")
+        fig.savefig(path, format="png", dpi=dpi, facecolor="white", bbox_inches="tight",
+                    pad_inches=0.08)  # legends below wide panels never clipped
     return path
 
 
