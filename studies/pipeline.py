@@ -72,15 +72,6 @@ def _odd(n: float) -> int:
     return k if k % 2 else k + 1
 
 
-@dataclass(frozen=True)
-class SensorProducts:
-    """What one sensor produced in a sample."""
-
-    name: str
-    fusion_input: object
-    files: tuple[str, ...]
-
-
 def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
     from fusion.certainty import rule_set_name
     from fusion.sensors import SensorIntrinsics, SensorMapInput
@@ -486,9 +477,3 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     if config.descent is not None:
         return {"seed": seed, **run_descent(config, ctx, seed, sdir)}
     return {"seed": seed, "metrics": run_frame(config, ctx, seed, sdir)}
-
-
-def check_sample_inputs(config: StudyConfig) -> None:
-    """Checks that need more than the schema (raised before anything runs)."""
-    if config.terrain.dem is not None and not Path(config.terrain.dem).is_file():
-        raise InputError("terrain.dem", f"file does not exist: {config.terrain.dem}")
