@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hazard.maps import UnknownMasked
 from scenes.errors import InputError
 from scenes.grid import GeoGrid
 
@@ -32,7 +33,7 @@ REDUCERS = ("mean", "min", "max")
 
 
 @dataclass(frozen=True, eq=False)
-class ElevationMap:
+class ElevationMap(UnknownMasked):
     """Gridded elevation with UNKNOWN and filled masks.
 
     Parameters
@@ -59,6 +60,7 @@ class ElevationMap:
     grid: GeoGrid
     reducer: str = "mean"
     metadata: dict = field(default_factory=dict)
+    _values = "elevation_m"  # what masked() masks (a class attribute, not a field)
 
     def __post_init__(self) -> None:
         for name, dtype in (("elevation_m", np.float32), ("unknown", bool), ("filled", bool),
@@ -69,18 +71,6 @@ class ElevationMap:
         object.__setattr__(self, "elevation_m",
                            np.where(self.unknown, np.float32(0), self.elevation_m))
 
-    @property
-    def known(self) -> np.ndarray:
-        return ~self.unknown
-
-    @property
-    def coverage(self) -> float:
-        """Share of cells that are not UNKNOWN."""
-        return float(self.known.mean())
-
-    def masked(self) -> np.ma.MaskedArray:
-        """The elevations as a numpy masked array (mask = UNKNOWN)."""
-        return np.ma.MaskedArray(self.elevation_m, mask=self.unknown)
 
 
 def grid_covering(x_m, y_m, cell_size_m: float, margin_m: float = 0.0) -> GeoGrid:

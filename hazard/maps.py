@@ -21,8 +21,28 @@ HAZARD_MIN = 0.0
 HAZARD_MAX = 255.0
 
 
+class UnknownMasked:
+    """``known``, ``coverage`` and ``masked()`` of a map with an ``unknown`` mask; the
+    values are the attribute named by ``_values``."""
+
+    _values = "value"
+
+    @property
+    def known(self) -> np.ndarray:
+        return ~self.unknown
+
+    @property
+    def coverage(self) -> float:
+        """Share of cells that are not UNKNOWN."""
+        return float(self.known.mean())
+
+    def masked(self) -> np.ma.MaskedArray:
+        """The values as a numpy masked array (mask = UNKNOWN)."""
+        return np.ma.MaskedArray(getattr(self, self._values), mask=self.unknown)
+
+
 @dataclass(frozen=True, eq=False)
-class HazardMap:
+class HazardMap(UnknownMasked):
     """Hazard values on a grid.
 
     Parameters
@@ -61,19 +81,6 @@ class HazardMap:
             self.grid.check_array(layer, f"layer {name!r}")
         object.__setattr__(self, "value", v)
         object.__setattr__(self, "unknown", u)
-
-    @property
-    def known(self) -> np.ndarray:
-        return ~self.unknown
-
-    @property
-    def coverage(self) -> float:
-        """Share of cells that are not UNKNOWN."""
-        return float(self.known.mean())
-
-    def masked(self) -> np.ma.MaskedArray:
-        """The values as a numpy masked array (mask = UNKNOWN)."""
-        return np.ma.MaskedArray(self.value, mask=self.unknown)
 
     # --- files ----------------------------------------------------------------------
     def write(self, path: str | Path, value_channel: str = "T") -> Path:
