@@ -7,7 +7,7 @@ processes; ratios within one process are what counts):
   beams/s and sub-rays/s of the whole scan (pose, sub-ray generation, ray casting,
   incidence, beam reduction, noise, product) plus gridding into an elevation map;
 * a bare ``scene.ray_intersect`` of exactly the same rays (directions prepared on the
-  device beforehand, the scan's flags ``RayFlags.Minimal`` and coherent rays, only ``t``
+  device beforehand, the scan's flags ``RayFlags.Minimal`` and coherence, only ``t``
   evaluated, so Dr.Jit drops the surface interaction): the issue's baseline;
 * the same with Mitsuba's geometric normal evaluated too (what the incidence angle needs);
 * the ratios whole / bare (target <= 1.2) and whole / bare-with-normal, and where the
@@ -71,13 +71,15 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def _bare(ts, scan, offsets, max_range_m, with_normals=False):
+def _bare(ts, scan, offsets, max_range_m, with_normals=False, default_call=False):
     """A closure tracing exactly the scan's sub-rays with ``scene.ray_intersect``
-    (evaluating ``t``, and the geometric normal with ``with_normals``)."""
+    (evaluating ``t``, and the geometric normal with ``with_normals``; with
+    ``default_call``, the plain ``scene.ray_intersect(ray)`` - default flags, the whole
+    surface interaction evaluated)."""
     import drjit as dr
 
     from renderers.backend import mitsuba
-    from renderers.rays import beam_bases
+    from renderers.rays import COHERENT_MAX_SPREAD, beam_bases
 
     mi = mitsuba()
     dirs = scan.directions.reshape(-1, 3)
@@ -88,12 +90,18 @@ def _bare(ts, scan, offsets, max_range_m, with_normals=False):
     dx, dy, dz = (mi.Float(d[:, i].astype(np.float32)) for i in range(3))
     dr.eval(dx, dy, dz)
     o = ts.frame.to_scene(scan.pose.position)
+    coherent = bool(np.max(np.abs(offsets)) < COHERENT_MAX_SPREAD)
 
     def run():
         ray = mi.Ray3f(mi.Point3f(*map(float, o)), mi.Vector3f(dx, dy, dz))
         ray.maxt = max_range_m
-        # same flags as the scan: position and geometric normal only, coherent rays
-        si = ts.scene.ray_intersect(ray, mi.RayFlags.Minimal, True)
+        if default_call:
+            dr.eval(ts.scene.ray_intersect(ray))
+            dr.sync_thread()
+            return
+        # same flags as the scan: position and geometric normal only, and the scan's
+        # coherence (packets for narrow bundles)
+        si = ts.scene.ray_intersect(ray, mi.RayFlags.Minimal, coherent)
         if with_normals:
             dr.eval(si.t, si.n)
         else:
@@ -168,11 +176,12 @@ def main(argv=None) -> int:
 
         bare, n_rays = _bare(ts, scan, offsets, model.max_range_m)
         bare_n, _ = _bare(ts, scan, offsets, model.max_range_m, with_normals=True)
-        for fn in (bare, bare_n, cast, scan_only):
+        bare_d, _ = _bare(ts, scan, offsets, model.max_range_m, default_call=True)
+        for fn in (bare, bare_n, bare_d, cast, scan_only):
             fn()
         # interleave to share the machine's noise between them; best of N each
-        best = dict.fromkeys(("whole", "bare", "bare_n", "cast", "scan"), np.inf)
-        fns = {"whole": whole, "bare": bare, "bare_n": bare_n, "cast": cast,
+        best = dict.fromkeys(("whole", "bare", "bare_n", "bare_d", "cast", "scan"), np.inf)
+        fns = {"whole": whole, "bare": bare, "bare_n": bare_n, "bare_d": bare_d, "cast": cast,
                "scan": scan_only}
         for _ in range(args.repeats):
             for key, fn in fns.items():
@@ -189,6 +198,9 @@ def main(argv=None) -> int:
               f"{n_rays / t_bare_n:38.4g} sub-rays/s")
         print(f"  ratio whole / bare     {t_whole / t_bare:8.3f}  (target <= 1.2)")
         print(f"  ratio whole / bare+n   {t_whole / t_bare_n:8.3f}")
+        t_bare_d = best["bare_d"]
+        print(f"  plain scene.ray_intersect(ray) (default flags, full surface interaction) "
+              f"{t_bare_d * 1e3:.1f} ms: ratio whole / plain call {t_whole / t_bare_d:.3f}")
         # best-of-N of nested parts: differences are estimates, not exact splits
         t_cast, t_scan = best["cast"], best["scan"]
         print(f"  of which: casting kernel + reductions {t_cast * 1e3:6.1f} ms "
