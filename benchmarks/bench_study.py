@@ -14,9 +14,9 @@ one process, each run into its own fresh temporary folder:
   casting (target <= 25 %): ``time.perf_counter`` wrappers, installed by monkeypatching in
   this process only, attribute time to the functions that call Mitsuba
   (:func:`renderers.camera.render_radiance`, :func:`renderers.camera.trace_ground_truth`,
-  :func:`renderers.rays.cast_beams`); further wrappers split the rest into stages
-  (exclusive times: a stage's own time minus that of wrapped stages it calls) to name the
-  hot spots outside rendering.
+  the ray kernel of :func:`renderers.rays.measure_beams`); further wrappers split the rest
+  into stages (exclusive times: a stage's own time minus that of wrapped stages it calls)
+  to name the hot spots outside rendering.
 
 Before the timed runs one sample runs in this process into a throw-away folder (it fills
 Dr.Jit's on-disk kernel cache, which the Dask workers then also use); the in-process loop
@@ -46,7 +46,8 @@ ALTITUDES_M = [120.0, 200.0, 300.0, 400.0]
 MITSUBA_CALLS = (
     ("renderers.camera", "render_radiance"),
     ("renderers.camera", "trace_ground_truth"),
-    ("renderers.rays", "cast_beams"),
+    ("renderers.rays", "_trace_jit"),
+    ("renderers.rays", "_cast_numpy"),
 )
 
 #: Further stages of a sample, for the breakdown of the time outside Mitsuba. A function

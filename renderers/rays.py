@@ -378,11 +378,16 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     return _cast_numpy(ts, pose, tan_right, tan_up, offsets, weights, **kwargs)
 
 
-def _cast_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
-              max_range_m: float, max_incidence_deg: float, reduction: str,
-              threshold_rel: float, use_face_normals: bool = True) -> BeamReturns:
-    """:func:`cast_beams` in one Dr.Jit kernel (``use_face_normals=False``: normals from
-    Mitsuba's surface interaction instead, the reference the fast path is tested against)."""
+def _trace_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
+               max_range_m: float, max_incidence_deg: float, reduction: str,
+               threshold_rel: float, use_face_normals: bool = True):
+    """The ray kernel of :func:`cast_beams` in Dr.Jit: evaluated per-beam ``(range, power,
+    direction)`` arrays (``mitsuba.Float`` range with ``inf`` where nothing returned,
+    ``mitsuba.Float`` power, ``mitsuba.Vector3f`` beam directions) and the beam count.
+
+    ``use_face_normals=False`` takes the normals from Mitsuba's surface interaction
+    instead: the reference the fast path is tested against.
+    """
     mi = mitsuba()
     import drjit as dr
 
@@ -415,7 +420,9 @@ def _cast_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_
         u = dr.normalize(right - dr.dot(right, d) * d)
         return d, u, dr.cross(d, u)
 
-    # sub-ray index -> (beam, sub-ray); all directions are built inside the ray kernel
+    # sub-ray index -> (beam, sub-ray); all directions are built inside the ray kernel.
+    # Beam-major order keeps a packet inside one narrow beam: tracing the same rays
+    # sub-ray-major (a packet across 8 beams) measured 3.4 times slower.
     idx = dr.arange(mi.UInt32, n_beams * k)
     beam = idx // k
     sub = idx - beam * k
@@ -438,40 +445,66 @@ def _cast_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_
     albedo = _albedo_lookup(ts, o + t * d, hit)
     power = dr.select(valid, dr.gather(mi.Float, w_s, sub) * albedo * cos_inc / (t * t), 0.0)
     t_near = dr.select(valid, t, dr.inf)
-    dr.eval(t_near, power)  # the one ray-tracing kernel
-    # everything below reads only these two evaluated arrays (using `valid` or `t` would
-    # re-trace the rays): a sub-ray returns <=> t_near is finite; power is 0 elsewhere
-    returning = dr.isfinite(t_near)
     red = dr.ReduceOp
-    p_sum = dr.block_reduce(red.Add, power, k)
-    if reduction == "first":
-        r = dr.block_reduce(red.Min, t_near, k)
-    elif reduction == "last":
-        r = dr.block_reduce(red.Max, dr.select(returning, t_near, -dr.inf), k)
-    elif reduction == "mean":
-        r = dr.block_reduce(red.Add, power * dr.select(returning, t_near, 0.0), k) / p_sum
+    if reduction in ("first", "last"):
+        # min / max are exact in any order, so they reduce inside the ray kernel (atomic
+        # scatter, "symbolic"); the power sum is not (float addition is order-dependent),
+        # so it reduces from the evaluated powers in a fixed order
+        if reduction == "first":
+            r = dr.block_reduce(red.Min, t_near, k, mode="symbolic")
+        else:
+            r = dr.block_reduce(red.Max, dr.select(valid, t, -dr.inf), k, mode="symbolic")
+        dr.eval(r, power)  # the one ray-tracing kernel
+        p_sum = dr.block_reduce(red.Add, power, k)
     else:
-        p_max = dr.block_reduce(red.Max, power, k)
-        dr.eval(p_max)
-        level = dr.gather(mi.Float, p_max, beam)
-        if reduction == "leading_edge":
-            level = level * dr.opaque(mi.Float, float(threshold_rel))
-        r = dr.block_reduce(red.Min, dr.select(power >= level, t_near, dr.inf), k)
+        dr.eval(t_near, power)  # the one ray-tracing kernel
+        # everything below reads only these two evaluated arrays (using `valid` or `t`
+        # would re-trace the rays): a sub-ray returns <=> t_near is finite; power is 0
+        # elsewhere
+        returning = dr.isfinite(t_near)
+        p_sum = dr.block_reduce(red.Add, power, k)
+        if reduction == "mean":
+            r = dr.block_reduce(red.Add, power * dr.select(returning, t_near, 0.0), k) / p_sum
+        else:
+            p_max = dr.block_reduce(red.Max, power, k)
+            dr.eval(p_max)
+            level = dr.gather(mi.Float, p_max, beam)
+            if reduction == "leading_edge":
+                level = level * dr.opaque(mi.Float, float(threshold_rel))
+            r = dr.block_reduce(red.Min, dr.select(power >= level, t_near, dr.inf), k)
+        # no returning sub-ray: nan (mean: 0 / 0) becomes inf, like the other reductions
+        r = dr.select(dr.isnan(r), dr.inf, r)
     d_beam = beam_frame(tr, tu)[0]
     dr.eval(r, p_sum, d_beam)
-    r_np = np.asarray(r, dtype=np.float64)
-    # no returning sub-ray: inf (min of infs) or nan (mean: 0 / 0)
-    returned = np.isfinite(r_np)
-    r_np[~returned] = np.inf
-    # component by component: converting the Vector3f at once runs a packing kernel whose
-    # code depends on B (compiled anew for every beam count). (B, 3) as a view of (3, B)
-    # keeps each component contiguous.
-    dirs = np.empty((3, n_beams))
+    return r, p_sum, d_beam, n_beams
+
+
+def _to_numpy3(v, n: int) -> np.ndarray:
+    """A ``Vector3f``/``Point3f`` of width ``n`` as a float64 ``(n, 3)`` array.
+
+    Component by component: converting the vector at once runs a packing kernel whose
+    code depends on ``n`` (compiled anew for every beam count). ``(n, 3)`` as a view of
+    ``(3, n)`` keeps each component contiguous.
+    """
+    out = np.empty((3, n))
     for i in range(3):
-        dirs[i] = np.asarray(d_beam[i])
-    dirs = dirs.T
+        out[i] = np.asarray(v[i])
+    return out.T
+
+
+def _cast_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
+              max_range_m: float, max_incidence_deg: float, reduction: str,
+              threshold_rel: float, use_face_normals: bool = True) -> BeamReturns:
+    """:func:`cast_beams` in one Dr.Jit kernel (``use_face_normals=False``: normals from
+    Mitsuba's surface interaction instead, the reference the fast path is tested against)."""
+    r, p_sum, d_beam, n_beams = _trace_jit(
+        ts, pose, tan_right, tan_up, offsets, weights, min_range_m=min_range_m,
+        max_range_m=max_range_m, max_incidence_deg=max_incidence_deg, reduction=reduction,
+        threshold_rel=threshold_rel, use_face_normals=use_face_normals)
+    r_np = np.asarray(r, dtype=np.float64)
+    returned = np.isfinite(r_np)
     return BeamReturns(range_m=r_np, power=np.asarray(p_sum, dtype=np.float64),
-                       returned=returned, directions=dirs)
+                       returned=returned, directions=_to_numpy3(d_beam, n_beams))
 
 
 def _cast_numpy(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range_m: float,
@@ -568,3 +601,105 @@ def measure_ranges(true_range_m: np.ndarray, returned: np.ndarray, *, noise_m: f
     valid = returned & (r >= min_range_m) & (r <= max_range_m)
     r[~valid] = 0.0
     return r, valid
+
+
+@dataclass(frozen=True)
+class MeasuredBeams:
+    """Per-beam result of :func:`measure_beams` (numpy, shape ``(B,)`` unless stated).
+
+    Attributes
+    ----------
+    range_m : float64
+        Measured range along the beam centre (m, noise, quantisation and gate applied);
+        0 where not ``valid``.
+    valid : bool
+        The beam returned and its measured range passed the range gate.
+    power : float64
+        Received power, as :attr:`BeamReturns.power`.
+    directions : float64, shape (B, 3)
+        Unit beam-centre directions as traced, world frame.
+    points_scene_m : float32, shape (B, 3)
+        Measured points ``origin + range * direction`` in the scene frame
+        (:class:`renderers.frame.SceneFrame`: world minus its offset), float32 as the
+        range-scan product stores them; the origin where not ``valid``.
+    """
+
+    range_m: np.ndarray
+    valid: np.ndarray
+    power: np.ndarray
+    directions: np.ndarray
+    points_scene_m: np.ndarray
+
+
+def measure_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
+                  offsets: np.ndarray, weights: np.ndarray, *, min_range_m: float,
+                  max_range_m: float, max_incidence_deg: float, reduction: str,
+                  threshold_rel: float, noise_m: float, noise_range_frac: float,
+                  resolution_m: float, rng: np.random.Generator) -> MeasuredBeams:
+    """:func:`cast_beams` followed by the range measurement (:func:`measure_ranges`).
+
+    In JIT variants the measurement runs as a second, per-beam Dr.Jit kernel on the
+    device arrays of the ray kernel: the range noise comes from one PCG32 stream per beam
+    (Box-Muller), seeded by a single 63-bit integer drawn from ``rng``, so a beam's noise
+    does not depend on which other beams returned and a frame is reproducible from its
+    seed. In scalar variants :func:`measure_ranges` draws one numpy normal per beam from
+    ``rng``. The two variants' noise draws therefore differ (reproducibility holds per
+    variant); the model is the same.
+
+    Parameters
+    ----------
+    ts, pose, tan_right, tan_up, offsets, weights, min_range_m, max_range_m,
+    max_incidence_deg, reduction, threshold_rel
+        As :func:`cast_beams`.
+    noise_m, noise_range_frac, resolution_m
+        As :func:`measure_ranges`.
+    rng : numpy Generator
+
+    Returns
+    -------
+    MeasuredBeams
+    """
+    _check_reduction(reduction)
+    mitsuba()
+    kwargs = dict(min_range_m=min_range_m, max_range_m=max_range_m,
+                  max_incidence_deg=max_incidence_deg, reduction=reduction,
+                  threshold_rel=threshold_rel)
+    if not is_jit_variant():
+        ret = _cast_numpy(ts, pose, tan_right, tan_up, offsets, weights, **kwargs)
+        r, valid = measure_ranges(ret.range_m, ret.returned, noise_m=noise_m,
+                                  noise_range_frac=noise_range_frac, resolution_m=resolution_m,
+                                  min_range_m=min_range_m, max_range_m=max_range_m, rng=rng)
+        o = ts.frame.to_scene(pose.position)
+        pts = (o[None, :] + r[:, None] * ret.directions).astype(np.float32)
+        return MeasuredBeams(range_m=r, valid=valid, power=ret.power,
+                             directions=ret.directions, points_scene_m=pts)
+    mi = mitsuba()
+    import drjit as dr
+
+    r0, p_sum, d_beam, n_beams = _trace_jit(ts, pose, tan_right, tan_up, offsets, weights,
+                                            **kwargs)
+    stream_seed = int(rng.integers(0, 2**63 - 1))
+    returned = dr.isfinite(r0)
+    r0 = dr.select(returned, r0, 0.0)
+    # opaque: a new seed or model must not recompile the kernel
+    gen = mi.PCG32(n_beams, dr.opaque(mi.UInt64, stream_seed))
+    z = mi.warp.square_to_std_normal(mi.Point2f(gen.next_float32(), gen.next_float32())).x
+    sigma = dr.opaque(mi.Float, float(noise_m)) + dr.opaque(mi.Float,
+                                                           float(noise_range_frac)) * r0
+    r = r0 + sigma * z
+    if resolution_m > 0:
+        res = dr.opaque(mi.Float, float(resolution_m))
+        r = dr.round(r / res) * res
+    valid = (returned & (r >= dr.opaque(mi.Float, float(min_range_m)))
+             & (r <= dr.opaque(mi.Float, float(max_range_m))))
+    r = dr.select(valid, r, 0.0)
+    o = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in ts.frame.to_scene(pose.position)))
+    p = o + r * d_beam
+    dr.eval(r, valid, p)
+    pts = np.empty((n_beams, 3), dtype=np.float32)
+    for i in range(3):
+        pts[:, i] = np.asarray(p[i])
+    return MeasuredBeams(range_m=np.asarray(r, dtype=np.float64),
+                         valid=np.asarray(valid, dtype=bool),
+                         power=np.asarray(p_sum, dtype=np.float64),
+                         directions=_to_numpy3(d_beam, n_beams), points_scene_m=pts)

@@ -46,9 +46,24 @@ from scenes.pose import Pose
 CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
 
 
-def _snap(values: np.ndarray, offset: float) -> np.ndarray:
-    """float64 values exactly representable as ``offset + float32``."""
-    rel = (np.asarray(values, dtype=np.float64) - offset).astype(np.float32)
+def _zero_where_invalid(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """``values`` with +0 where not ``valid`` (a new array).
+
+    Multiplying by the mask is about five times faster than ``np.where`` on 65 536 beams;
+    the rare non-finite values it cannot clear take the ``where`` path, and ``+ 0`` turns
+    the ``-0`` of negative values times False into ``+0``.
+    """
+    out = values * valid
+    if not np.isfinite(out).all():
+        return np.where(valid, values, values.dtype.type(0))
+    out += values.dtype.type(0)
+    return out
+
+
+def _snap(values: np.ndarray, offset: float, valid: np.ndarray) -> np.ndarray:
+    """float64 values exactly representable as ``offset + float32``; ``offset`` where not
+    ``valid``."""
+    rel = _zero_where_invalid((values - offset).astype(np.float32), valid)
     return offset + rel.astype(np.float64)
 
 
@@ -114,10 +129,9 @@ class RangeScan:
                 raise InputError(name, f"shape {a.shape} differs from valid {shape}")
             object.__setattr__(self, name, a)
         for name, o in zip(("x_m", "y_m", "z_m"), off, strict=True):
-            a = np.where(valid, getattr(self, name), o)
-            object.__setattr__(self, name, _snap(a, o))
-        object.__setattr__(self, "range_m", np.where(valid, self.range_m, np.float32(0)))
-        object.__setattr__(self, "intensity", np.where(valid, self.intensity, np.float32(0)))
+            object.__setattr__(self, name, _snap(getattr(self, name), o, valid))
+        for name in ("range_m", "intensity"):
+            object.__setattr__(self, name, _zero_where_invalid(getattr(self, name), valid))
         object.__setattr__(self, "valid", valid)
         object.__setattr__(self, "points_offset_m", off)
 
@@ -213,28 +227,31 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
     :func:`renderers.radar.scan_radar`; its parameters are theirs, already checked.
     ``pose`` is the spacecraft pose when ``mount`` is given, else the sensor pose.
     Random draws, in this order from ``numpy.random.default_rng(seed)``: three attitude
-    jitter normals (only when ``jitter_deg > 0``), then one range-noise normal per beam.
+    jitter normals (only when ``jitter_deg > 0``), then the range noise
+    (:func:`renderers.rays.measure_beams`: one integer seeding per-beam PCG32 streams in
+    JIT variants, one normal per beam in scalar variants).
     When no beam returns, a :class:`RuntimeWarning` says so and the scan is all invalid.
     """
     import warnings
 
     from renderers.backend import current_variant
-    from renderers.rays import cast_beams, jittered_pose, measure_ranges
+    from renderers.rays import jittered_pose, measure_beams
 
     rng = np.random.default_rng(seed)
     sensor_pose = mount.sensor_pose(pose) if mount is not None else pose
     actual = jittered_pose(sensor_pose, jitter_deg, rng)
     shape = np.shape(tan_right)
-    ret = cast_beams(ts, actual, tan_right, tan_up, offsets, weights,
-                     min_range_m=min_range_m, max_range_m=max_range_m,
-                     max_incidence_deg=max_incidence_deg, reduction=reduction,
-                     threshold_rel=threshold_rel)
-    rng_m, valid = measure_ranges(ret.range_m, ret.returned, noise_m=noise_m,
-                                  noise_range_frac=noise_range_frac, resolution_m=resolution_m,
-                                  min_range_m=min_range_m, max_range_m=max_range_m, rng=rng)
-    # per component (contiguous columns), the same float64 arithmetic as a broadcast
-    pos, dirs = actual.position, ret.directions
-    px, py, pz = (pos[i] + rng_m * dirs[:, i] for i in range(3))
+    beams = measure_beams(ts, actual, tan_right, tan_up, offsets, weights,
+                          min_range_m=min_range_m, max_range_m=max_range_m,
+                          max_incidence_deg=max_incidence_deg, reduction=reduction,
+                          threshold_rel=threshold_rel, noise_m=noise_m,
+                          noise_range_frac=noise_range_frac, resolution_m=resolution_m,
+                          rng=rng)
+    valid = beams.valid
+    # world points: the scene-frame float32 points plus the frame offset, which is the
+    # product's own representation (points_offset_m + float32)
+    offset = tuple(ts.frame.offset)
+    px, py, pz = (offset[i] + beams.points_scene_m[:, i].astype(np.float64) for i in range(3))
     if not valid.any():
         warnings.warn(f"landsight {sensor}: no beam returned (altitude outside the "
                       f"{min_range_m:g}-{max_range_m:g} m range window, or the attitude sees "
@@ -248,11 +265,11 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
         meta["spacecraft_pose"] = pose.to_dict()
         meta["mount"] = asdict(mount)
     meta.update(metadata or {})
-    return RangeScan(range_m=rng_m.reshape(shape), valid=valid.reshape(shape),
+    return RangeScan(range_m=beams.range_m.reshape(shape), valid=valid.reshape(shape),
                      x_m=px.reshape(shape), y_m=py.reshape(shape), z_m=pz.reshape(shape),
-                     intensity=ret.power.reshape(shape),
+                     intensity=beams.power.reshape(shape),
                      tan_right=tan_right, tan_up=tan_up, pose=actual, sensor=sensor,
-                     model=model, seed=int(seed), points_offset_m=tuple(ts.frame.offset),
+                     model=model, seed=int(seed), points_offset_m=offset,
                      metadata=meta)
 
 
