@@ -7,9 +7,13 @@ outermost sub-rays, 22 deg off nadir, land 162 m out at 400 m). Measured side by
 one process, each run into its own fresh temporary folder:
 
 * samples/s through Dask (:func:`studies.runner.run_study`, a LocalCluster of 2 worker
-  processes x 1 thread, including starting the cluster) against a plain in-process loop
-  over the same samples (:func:`studies.runner.run_study_inline`, 1 process, 2 Dr.Jit
-  threads); their ratio (target >= 1.0: the engine costs nothing on one machine);
+  processes x 1 thread) against a plain in-process loop over the same samples
+  (:func:`studies.runner.run_study_inline`, 1 process, 2 Dr.Jit threads); their ratio
+  (target >= 1.0: the engine costs nothing on one machine), both warm - the cluster up and
+  its workers past one sample each, the loop past its warm-up sample - since that is
+  what every sample of a long study sees; and, beside it, the same Dask run from a cold
+  start (starting the cluster, its processes' imports, Dr.Jit kernels and terrain: a
+  fixed cost per run, about 1.5-2 s here, that a 24-sample run cannot hide);
 * in the in-process loop, the share of the sample time spent outside rendering and ray
   casting (target <= 25 %): ``time.perf_counter`` wrappers, installed by monkeypatching in
   this process only, attribute time to the functions that call Mitsuba
@@ -147,6 +151,32 @@ def instrumented(timer: StageTimer):
             setattr(owner, name, original)
 
 
+def _install_timer(dask_worker) -> None:
+    """On a Dask worker (``Client.run``): install the stage wrappers in its process."""
+    timer = StageTimer()
+    ctx = instrumented(timer)
+    ctx.__enter__()
+    dask_worker._landsight_bench_timer = (timer, ctx)
+
+
+def _collect_timer(dask_worker) -> tuple[dict, dict]:
+    """On a Dask worker: remove the wrappers; the exclusive times and call counts."""
+    timer, ctx = dask_worker._landsight_bench_timer
+    ctx.__exit__(None, None, None)
+    return timer.exclusive, timer.calls
+
+
+def _merge(per_worker: dict) -> StageTimer:
+    """One timer with the sums of the workers' times and calls."""
+    total = StageTimer()
+    for exclusive, calls in per_worker.values():
+        for k, v in exclusive.items():
+            total.exclusive[k] = total.exclusive.get(k, 0.0) + v
+        for k, v in calls.items():
+            total.calls[k] = total.calls.get(k, 0) + v
+    return total
+
+
 def _coverage_by_altitude(out_dir: Path) -> dict:
     """Per altitude, the smallest over the sun elevations of: the camera's valid-pixel
     share and the lidar's and radar's returned-beam shares (sensor products read back)."""
@@ -238,8 +268,30 @@ def main(argv=None) -> int:
               f"({warm.done} done, {warm.failed} failed)")
 
         t0 = time.perf_counter()
-        dask_sum = run_study(study, tmp / "dask", workers=args.workers, progress=False)
-        t_dask = time.perf_counter() - t0
+        cold_sum = run_study(study, tmp / "dask-cold", workers=args.workers, progress=False)
+        t_dask_cold = time.perf_counter() - t0
+
+        # the steady state of a long study: a cluster that is up and whose workers have
+        # run a sample (imports, Dr.Jit kernels, the terrain's world), like the in-process
+        # loop after its warm-up sample
+        from distributed import Client, LocalCluster
+
+        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None, silence_logs=40) as cluster:
+            warm_up = study_config(SUN_ELEVATIONS_DEG[: 2 * args.workers], ALTITUDES_M[:1])
+            run_study(warm_up, tmp / "dask-warm-up", scheduler=cluster.scheduler_address,
+                      progress=False)
+            t0 = time.perf_counter()
+            dask_sum = run_study(study, tmp / "dask", scheduler=cluster.scheduler_address,
+                                 progress=False)
+            t_dask = time.perf_counter() - t0
+            # the same study once more with the stage wrappers in the workers (not timed
+            # as a whole: the wrappers cost a little)
+            with Client(cluster.scheduler_address) as client:
+                client.run(_install_timer)
+                run_study(study, tmp / "dask-staged", scheduler=cluster.scheduler_address,
+                          progress=False)
+                worker_timer = _merge(client.run(_collect_timer))
 
         timer = StageTimer()
         with instrumented(timer):
@@ -247,7 +299,7 @@ def main(argv=None) -> int:
             inline_sum = run_study_inline(study, tmp / "inline", threads=args.threads)
             t_inline = time.perf_counter() - t0
 
-        for name, s in (("dask", dask_sum), ("inline", inline_sum)):
+        for name, s in (("dask", dask_sum), ("dask, cold", cold_sum), ("inline", inline_sum)):
             if s.failed or s.done != n:
                 print(f"WARNING: {name} run: {s.done} done, {s.failed} failed: "
                       f"{[f.get('error') for f in s.failures][:3]}")
@@ -255,38 +307,49 @@ def main(argv=None) -> int:
 
         sample_s = _sample_seconds(tmp / "inline")
         dask_sample_s = _sample_seconds(tmp / "dask")
+        staged_sample_s = _sample_seconds(tmp / "dask-staged")
         hot = _profile_hot_spots(study_config(suns[:1], alts[-1:]), tmp / "profile",
                                  args.threads)
 
-    rate_dask, rate_inline = n / t_dask, n / t_inline
-    print(f"Dask LocalCluster {args.workers} workers x 1 thread: {t_dask:7.1f} s  "
+    rate_dask, rate_inline, rate_cold = n / t_dask, n / t_inline, n / t_dask_cold
+    print(f"Dask LocalCluster {args.workers} workers x 1 thread, warm: {t_dask:7.1f} s  "
           f"{rate_dask:.3f} samples/s")
-    print(f"in-process loop, 1 process x {args.threads} threads: {t_inline:7.1f} s  "
+    print(f"in-process loop, 1 process x {args.threads} threads, warm: {t_inline:7.1f} s  "
           f"{rate_inline:.3f} samples/s")
-    print(f"ratio Dask / in-process: {rate_dask / rate_inline:.3f}  (target >= 1.0)")
+    print(f"ratio Dask / in-process, both warm: {rate_dask / rate_inline:.3f}  (target >= 1.0)")
     print(f"  Dask: samples' own times {dask_sample_s:.1f} s on {args.workers} workers, i.e. "
-          f"{dask_sample_s / args.workers:.1f} s each; the rest of the {t_dask:.1f} s is cluster "
-          f"start-up, scheduling and load imbalance")
+          f"{dask_sample_s / args.workers:.1f} s each; the rest of the {t_dask:.1f} s is "
+          f"scheduling, the manifest and load imbalance")
+    print(f"Dask including a fresh cluster's start-up (a one-off per run: worker processes, "
+          f"imports, kernels, terrain): {t_dask_cold:.1f} s  {rate_cold:.3f} samples/s, "
+          f"ratio {rate_cold / rate_inline:.3f}")
 
-    mitsuba_s = sum(v for k, v in timer.exclusive.items() if k.startswith("mitsuba: "))
-    outside = sample_s - mitsuba_s
-    print(f"in-process sample time {sample_s:.1f} s (sum of the {n} samples' own times; "
-          f"run {t_inline:.1f} s incl. study set-up and manifest)")
-    for k in sorted((k for k in timer.exclusive if k.startswith("mitsuba: ")),
-                    key=lambda k: -timer.exclusive[k]):
-        v = timer.exclusive[k]
-        print(f"  {k:58s} {v:7.2f} s  {100 * v / sample_s:5.1f} %  ({timer.calls[k]} calls)")
-    print(f"share outside rendering and ray casting: {100 * outside / sample_s:.1f} %  "
-          f"(target <= 25 %)")
-    print("outside rendering and ray casting, by stage (exclusive):")
-    rest = outside
-    for k in sorted((k for k in timer.exclusive if not k.startswith("mitsuba: ")),
-                    key=lambda k: -timer.exclusive[k]):
-        v = timer.exclusive[k]
-        rest -= v
-        print(f"  {k:58s} {v:7.2f} s  {100 * v / sample_s:5.1f} %")
-    print(f"  {'other (pipeline glue, JSON records, provenance, ...)':58s} {rest:7.2f} s  "
-          f"{100 * rest / sample_s:5.1f} %")
+    def share_outside(t: StageTimer, total_s: float) -> float:
+        return 100.0 * (total_s - sum(v for k, v in t.exclusive.items()
+                                      if k.startswith("mitsuba: "))) / total_s
+
+    w_share = share_outside(worker_timer, staged_sample_s)
+    i_share = share_outside(timer, sample_s)
+    print("share of the sample time outside rendering and ray casting (Mitsuba calls):")
+    print(f"  in the Dask workers (1 thread each, the engine's configuration): "
+          f"{w_share:5.1f} %  (target <= 25 %)")
+    print(f"  in the in-process loop (Mitsuba on {args.threads} threads, the rest mostly on "
+          f"1): {i_share:5.1f} %")
+    print(f"by stage, exclusive seconds and share of the sample time: Dask workers "
+          f"({staged_sample_s:.1f} s in all) | in-process loop ({sample_s:.1f} s)")
+    labels = sorted(set(worker_timer.exclusive) | set(timer.exclusive),
+                    key=lambda k: (not k.startswith("mitsuba: "),
+                                   -worker_timer.exclusive.get(k, 0.0)))
+    rest_w, rest_i = staged_sample_s, sample_s
+    for k in labels:
+        vw, vi = worker_timer.exclusive.get(k, 0.0), timer.exclusive.get(k, 0.0)
+        rest_w -= vw
+        rest_i -= vi
+        print(f"  {k:58s} {vw:6.2f} s {100 * vw / staged_sample_s:5.1f} % | "
+              f"{vi:6.2f} s {100 * vi / sample_s:5.1f} %")
+    print(f"  {'other (pipeline glue, JSON records, provenance, ...)':58s} {rest_w:6.2f} s "
+          f"{100 * rest_w / staged_sample_s:5.1f} % | {rest_i:6.2f} s "
+          f"{100 * rest_i / sample_s:5.1f} %")
     print("ground seen, smallest over the sun elevations (camera valid pixels / lidar and "
           "radar returned beams):")
     for alt, c in cover.items():

@@ -39,8 +39,9 @@ from hazard.fuzzy.defuzz import peak_area_average
 from hazard.fuzzy.variables import FuzzyVariable
 from hazard.maps import HazardMap
 from scenes.errors import InputError
-from scenes.exr import read_exr, write_exr
+from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
 from scenes.grid import GeoGrid
+from scenes.png import write_png
 
 FusionForm = Literal["literal", "general"]
 FUSION_FORMS = ("literal", "general")
@@ -269,13 +270,15 @@ class FusedMap:
     def unknown(self) -> np.ndarray:
         return self.hazard.unknown
 
-    def write(self, path: str | Path) -> Path:
+    def write(self, path: str | Path, compression: str = DEFAULT_COMPRESSION) -> Path:
         """EXR with channels exactly ``H``, ``B``, ``unknown``; grid and metadata in the
-        header (readable as a HazardMap with value channel ``H`` too)."""
+        header (readable as a HazardMap with value channel ``H`` too); ``compression`` one
+        of :data:`scenes.exr.COMPRESSIONS`."""
         meta = {"grid": self.grid.to_dict(), "sensor": "fused", "value_channel": "H",
                 "sensors": list(self.sensors), "metadata": self.metadata}
         return write_exr(path, {"H": self.hazard.value, "B": self.certainty,
-                                "unknown": self.unknown.astype(np.float32)}, meta)
+                                "unknown": self.unknown.astype(np.float32)}, meta,
+                         compression=compression)
 
     @classmethod
     def read(cls, path: str | Path) -> FusedMap:
@@ -293,8 +296,6 @@ class FusedMap:
     def to_png(self, path: str | Path) -> Path:
         """Two panels side by side: H in the paper's gray scale (255 light = safe) and B
         (white = certain); UNKNOWN drawn in dim red on both."""
-        import cv2
-
         h = np.clip(self.hazard.value, 0, 255).astype(np.uint8)
         b = np.clip(self.certainty * 255.0 + 0.5, 0, 255).astype(np.uint8)
         panels = []
@@ -303,10 +304,7 @@ class FusedMap:
             bgr[self.unknown] = (40, 40, 120)
             panels.append(bgr)
         gap = np.full((self.grid.rows, max(2, self.grid.cols // 64), 3), 255, np.uint8)
-        path = Path(path)
-        if not cv2.imwrite(str(path), np.concatenate([panels[0], gap, panels[1]], axis=1)):
-            raise InputError(str(path), "could not write PNG")
-        return path
+        return write_png(path, np.concatenate([panels[0], gap, panels[1]], axis=1))
 
 
 def fuse_maps(maps: Sequence[HazardMap], betas: Sequence[np.ndarray],

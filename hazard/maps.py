@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from scenes.errors import InputError
-from scenes.exr import read_exr, write_exr
+from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
 from scenes.grid import GeoGrid
+from scenes.png import write_png
 
 HAZARD_MIN = 0.0
 HAZARD_MAX = 255.0
@@ -83,14 +84,16 @@ class HazardMap(UnknownMasked):
         object.__setattr__(self, "unknown", u)
 
     # --- files ----------------------------------------------------------------------
-    def write(self, path: str | Path, value_channel: str = "T") -> Path:
-        """Write ``value_channel``, ``unknown`` and the layers; grid and metadata in the header."""
+    def write(self, path: str | Path, value_channel: str = "T",
+              compression: str = DEFAULT_COMPRESSION) -> Path:
+        """Write ``value_channel``, ``unknown`` and the layers; grid and metadata in the
+        header; ``compression`` one of :data:`scenes.exr.COMPRESSIONS`."""
         ch = {value_channel: self.value, "unknown": self.unknown.astype(np.float32)}
         for k, layer in self.layers.items():
             ch[k] = np.asarray(layer, dtype=np.float32)
         meta = {"grid": self.grid.to_dict(), "sensor": self.sensor, "metadata": self.metadata,
                 "value_channel": value_channel}
-        return write_exr(path, ch, meta)
+        return write_exr(path, ch, meta, compression=compression)
 
     @classmethod
     def read(cls, path: str | Path, value_channel: str | None = None) -> HazardMap:
@@ -110,12 +113,7 @@ class HazardMap(UnknownMasked):
     def to_png(self, path: str | Path) -> Path:
         """Paper gray scale (255 light = safe); UNKNOWN drawn in a dim red so it is never
         mistaken for a hazard level."""
-        import cv2
-
         gray = np.clip(self.value, 0, 255).astype(np.uint8)
         bgr = np.stack([gray, gray, gray], axis=-1)
         bgr[self.unknown] = (40, 40, 120)
-        path = Path(path)
-        if not cv2.imwrite(str(path), bgr):
-            raise InputError(str(path), "could not write PNG")
-        return path
+        return write_png(path, bgr)

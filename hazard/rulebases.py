@@ -8,6 +8,7 @@ of lander or image parameters (``scale`` keys), resolved here from a
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 from hazard.fuzzy.rules import RuleBase
@@ -59,4 +60,14 @@ def load_rule_base(name_or_path: str | Path = "table1", lander: LanderSpec | Non
     values = dict(lander.params())
     values["intensity_scale"] = 1.0 if intensity_scale is None else float(intensity_scale)
     values.update(params)
-    return RuleBase.from_toml(rule_base_path(name_or_path), params=values)
+    path = rule_base_path(name_or_path).resolve()
+    st = path.stat()
+    # a rule base is immutable: a study's samples share one per file version and
+    # parameter set instead of parsing and checking the TOML for every map
+    return _load_cached(str(path), st.st_mtime_ns, st.st_size,
+                        tuple(sorted((k, float(v)) for k, v in values.items())))
+
+
+@lru_cache(maxsize=64)
+def _load_cached(path: str, mtime_ns: int, size: int, values: tuple) -> RuleBase:
+    return RuleBase.from_toml(Path(path), params=dict(values))

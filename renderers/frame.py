@@ -41,7 +41,7 @@ import numpy as np
 
 from renderers.mesh import MeshFrame
 from scenes.errors import InputError
-from scenes.exr import read_exr, write_exr
+from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
 
 #: The channel names of a camera frame EXR, in order.
 CHANNELS = ("R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z",
@@ -187,12 +187,17 @@ def frame_channels(frame: CameraFrame) -> dict[str, np.ndarray]:
     return out
 
 
-def write_frame(frame: CameraFrame, path: str | os.PathLike) -> Path:
-    """Write ``frame`` to one EXR file (atomic); its folder must exist."""
+def write_frame(frame: CameraFrame, path: str | os.PathLike,
+                compression: str = DEFAULT_COMPRESSION) -> Path:
+    """Write ``frame`` to one EXR file (atomic); its folder must exist.
+
+    ``compression``: one of :data:`scenes.exr.COMPRESSIONS`.
+    """
     meta = dict(frame.metadata)
     meta["scene_frame"] = frame.scene_frame.to_dict()
     meta["dn_dtype"] = frame.dn.dtype.name
-    return write_exr(path, frame_channels(frame), {"camera_frame": meta})
+    return write_exr(path, frame_channels(frame), {"camera_frame": meta},
+                     compression=compression)
 
 
 def read_frame(path: str | os.PathLike) -> CameraFrame:
@@ -242,10 +247,7 @@ def preview_8bit(frame: CameraFrame, percentile: float = 99.5) -> np.ndarray:
 
 
 def write_preview_png(frame: CameraFrame, path: str | os.PathLike) -> Path:
-    """Write :func:`preview_8bit` of ``frame`` as a grayscale PNG."""
-    import cv2
+    """Write :func:`preview_8bit` of ``frame`` as a grayscale PNG (atomically)."""
+    from scenes.png import write_png
 
-    path = Path(path)
-    if not cv2.imwrite(str(path), preview_8bit(frame)):
-        raise InputError(str(path), "could not write PNG")
-    return path
+    return write_png(path, preview_8bit(frame))

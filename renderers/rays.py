@@ -476,6 +476,7 @@ def _trace_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range
         r = dr.select(dr.isnan(r), dr.inf, r)
     d_beam = beam_frame(tr, tu)[0]
     dr.eval(r, p_sum, d_beam)
+    dr.sync_thread()  # done when it returns: its time is the ray casting's
     return r, p_sum, d_beam, n_beams
 
 

@@ -40,7 +40,7 @@ import numpy as np
 
 from renderers.rays import flash_tangents
 from scenes.errors import InputError
-from scenes.exr import read_exr, write_exr
+from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
 from scenes.pose import Pose
 
 CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
@@ -161,8 +161,10 @@ class RangeScan:
         return float(self.valid.mean())
 
 
-def write_scan(path: str | os.PathLike, scan: RangeScan) -> Path:
-    """Write ``scan`` to an EXR file (channels :data:`CHANNELS`, metadata in the header)."""
+def write_scan(path: str | os.PathLike, scan: RangeScan,
+               compression: str = DEFAULT_COMPRESSION) -> Path:
+    """Write ``scan`` to an EXR file (channels :data:`CHANNELS`, metadata in the header;
+    ``compression`` one of :data:`scenes.exr.COMPRESSIONS`)."""
     off = scan.points_offset_m
     ch = {"range": scan.range_m, "valid": scan.valid.astype(np.float32)}
     for name, a, o in zip(("P.X", "P.Y", "P.Z"), (scan.x_m, scan.y_m, scan.z_m), off,
@@ -172,7 +174,7 @@ def write_scan(path: str | os.PathLike, scan: RangeScan) -> Path:
     meta = {"product": "range_scan", "sensor": scan.sensor, "pose": scan.pose.to_dict(),
             "model": scan.model, "seed": int(scan.seed), "points_offset_m": list(off),
             "beam_pattern": _pattern_record(scan), "metadata": scan.metadata}
-    return write_exr(path, ch, meta)
+    return write_exr(path, ch, meta, compression=compression)
 
 
 def read_scan(path: str | os.PathLike) -> RangeScan:

@@ -22,9 +22,20 @@ from scenes.errors import InputError
 
 META_ATTRIBUTE = "landsight"
 
+#: EXR compressions by name (all lossless for float32 and uint32 channels). Measured on a
+#: 15-channel 512 x 512 camera frame on one core: "none" 11 ms / 15.7 MB, "rle" 38 ms /
+#: 13.3 MB, "zstd" 109 ms / 5.4 MB, "zips" 142 ms / 8.3 MB, "zip" 156 ms / 7.6 MB, "piz"
+#: 273 ms / 9.0 MB (a 16 spp render of the same frame takes about 160 ms).
+COMPRESSIONS = {"none": "NO_COMPRESSION", "rle": "RLE_COMPRESSION", "zips": "ZIPS_COMPRESSION",
+                "zip": "ZIP_COMPRESSION", "piz": "PIZ_COMPRESSION",
+                "zstd": "ZSTD_COMPRESSION"}
+#: The compression of :func:`write_exr` unless told otherwise (single products: small
+#: files matter more than 0.1 s); studies choose theirs (``output.exr_compression``).
+DEFAULT_COMPRESSION = "zip"
+
 
 def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
-              metadata: dict | None = None) -> Path:
+              metadata: dict | None = None, compression: str = DEFAULT_COMPRESSION) -> Path:
     """Write 2-D channels and a JSON metadata document to ``path`` atomically.
 
     Parameters
@@ -35,6 +46,9 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
         float32 (float64 and bool are converted to float32) or uint32 arrays.
     metadata : dict, optional
         JSON-serialisable document stored in the ``landsight`` header attribute.
+    compression : str
+        One of :data:`COMPRESSIONS` (default :data:`DEFAULT_COMPRESSION`); readers need
+        not know it.
 
     Returns
     -------
@@ -42,6 +56,9 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
         The written file.
     """
     path = Path(path)
+    if compression not in COMPRESSIONS:
+        raise InputError("compression", f"must be one of {', '.join(COMPRESSIONS)}, "
+                                        f"got {compression!r}")
     if not channels:
         raise InputError("channels", "at least one channel is required")
     shape = None
@@ -54,15 +71,17 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
             shape = a.shape
         elif a.shape != shape:
             raise InputError(f"channel {name!r}", f"shape {a.shape} differs from {shape}")
+        # no copy of a channel that is already contiguous and of its file type
         if a.dtype == np.uint32:
             out[name] = np.ascontiguousarray(a)
         elif a.dtype.kind in "iu":
             if a.size and (a.min() < 0 or a.max() > np.iinfo(np.uint32).max):
                 raise InputError(f"channel {name!r}", "integer channel values must fit uint32")
-            out[name] = np.ascontiguousarray(a.astype(np.uint32))
+            out[name] = np.ascontiguousarray(a, dtype=np.uint32)
         else:
-            out[name] = np.ascontiguousarray(a.astype(np.float32))
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+            out[name] = np.ascontiguousarray(a, dtype=np.float32)
+    header = {"compression": getattr(OpenEXR, COMPRESSIONS[compression]),
+              "type": OpenEXR.scanlineimage,
               META_ATTRIBUTE: json.dumps(metadata or {}, sort_keys=True, default=_json_default)}
     _use_all_cores()
     with atomic_path(path, suffix=".tmp.exr") as tmp:

@@ -185,6 +185,16 @@ class SiteConfig(_Strict):
     max_divert_m: Annotated[float, Field(gt=0)] | None = None
 
 
+class OutputConfig(_Strict):
+    """What the dataset files look like (not what is computed: metrics do not depend on it)."""
+
+    #: EXR compression of every product (see :data:`scenes.exr.COMPRESSIONS`, all lossless).
+    #: Default "none": ZIP compressing a camera frame's float noise costs about as much as
+    #: rendering it and only halves the file (15.7 -> 7.6 MB at 512 x 512); choose "zip"
+    #: or "zstd" for archiving.
+    exr_compression: Literal["none", "rle", "zips", "zip", "piz", "zstd"] = "none"
+
+
 class DescentConfig(_Strict):
     """A descent: the spacecraft images the terrain at every step on its way down.
 
@@ -261,6 +271,7 @@ class StudyConfig(_Strict):
     rules: RulesConfig = RulesConfig()
     fusion: FusionConfig = FusionConfig()
     site: SiteConfig = SiteConfig()
+    output: OutputConfig = OutputConfig()
     descent: DescentConfig | None = None
     sweep: dict[str, list[Any] | RangeSpec] = {}
 

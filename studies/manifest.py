@@ -87,6 +87,10 @@ rates, the site chosen and whether it is truly safe), and with `save_steps = tru
 every step's files are in `steps/NN/`. With the solar disc on, `camera.exr` also has
 `shadow_fraction` (visible share of the sun's disc, 0-1).
 
+EXR files are uncompressed by default (`[output] exr_compression` in the study
+config: "zip" or "zstd" roughly halve them, at about a render's cost per camera
+frame); any EXR reader opens them either way.
+
 All maps are on north-up grids: row 0 is north; the header's `grid` gives the
 top-left corner (`origin_x_m`, `origin_y_m`) and `cell_size_m`, in metres.
 """

@@ -102,7 +102,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
                          settings=RenderSettings(spp=cc.spp, seed=seed, integrator=cc.integrator),
                          noise=noise, optics=optics,
                          exposure=ExposureControl(cc.exposure, cc.auto_percentile, cc.auto_target))
-    write_frame(frame, sdir / "camera.exr")
+    write_frame(frame, sdir / "camera.exr", compression=config.output.exr_compression)
     write_preview_png(frame, sdir / "camera.png")
     # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
     gsd_m = config.spacecraft.altitude_m * cam.ifov_mrad * 1e-3
@@ -117,7 +117,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
                   layers=hz.layers, metadata={**hz.metadata, "frame": "image",
                                               "sensor_pose": pose.to_dict(),
                                               "intrinsics": intr.to_dict()})
-    hz.write(sdir / "camera_hazard.exr")
+    hz.write(sdir / "camera_hazard.exr", compression=config.output.exr_compression)
     inp = SensorMapInput("camera", hz, pose=sc_pose, intrinsics=intr, mount=mount,
                          altitude_m=config.spacecraft.altitude_m,
                          certainty_rules=rule_set_name("camera", config.rules.certainty),
@@ -159,7 +159,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says it
         scan = scan_fn(ts, sc_pose, model, seed=seed, mount=mount)
-    write_scan(sdir / f"{name}.exr", scan)
+    write_scan(sdir / f"{name}.exr", scan, compression=config.output.exr_compression)
     fov_x, _ = model.field_of_view_deg
     spacing_m = (2 * config.spacecraft.altitude_m * math.tan(math.radians(fov_x) / 2)
                  / model.cols)
@@ -192,7 +192,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
                   layers={**hz.layers, "elevation_m": np.where(emap.unknown, np.nan,
                                                                emap.elevation_m)},
                   metadata={**hz.metadata, "coverage": scan.coverage})
-    hz.write(sdir / f"{name}_hazard.exr")
+    hz.write(sdir / f"{name}_hazard.exr", compression=config.output.exr_compression)
     intr = SensorIntrinsics(fov_x, model.rows, model.cols)
     return SensorMapInput(name, hz, pose=sc_pose, intrinsics=intr, mount=mount,
                           altitude_m=config.spacecraft.altitude_m,
@@ -216,9 +216,11 @@ def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
     (ground truth from the renderer; NaN where the camera saw nothing)."""
     from hazard.elevation_map import grid_points
 
-    p = frame.position_world_m[frame.valid]
+    # world x, y of the valid pixels only (not the whole float64 position image)
+    p = frame.position_m[frame.valid]
+    off = frame.scene_frame.offset
     sh = frame.shadow[frame.valid].astype(np.float64)
-    m = grid_points(p[:, 0], p[:, 1], sh, grid, reducer="mean")
+    m = grid_points(p[:, 0] + off[0], p[:, 1] + off[1], sh, grid, reducer="mean")
     return np.where(m.unknown, np.nan, m.elevation_m)
 
 
@@ -268,7 +270,7 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
     fc = config.fusion
     fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
                          methods=fc.resample, cell_size_m=fc.cell_size_m)
-    fused.write(out / "fused.exr")
+    fused.write(out / "fused.exr", compression=config.output.exr_compression)
     fused.to_png(out / "fused.png")
 
     # --- ground truth on the fused grid: from the terrain itself, for scoring only --------
@@ -287,7 +289,8 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
         shadow = _shadow_on_grid(frame, g)
         truth_ch["shadow"] = shadow.astype(np.float32)
     write_exr(out / "truth.exr", truth_ch, {"grid": g.to_dict(), "sensor": "truth",
-                                            "lander": lander.to_dict()})
+                                            "lander": lander.to_dict()},
+              compression=config.output.exr_compression)
 
     # --- metrics --------------------------------------------------------------------------
     metrics: dict = {}

@@ -7,6 +7,16 @@ on whole arrays at once, in chunks of cells so that memory stays bounded
 (about 1 KB per cell of a chunk, independent of the map size), and marks a cell
 UNKNOWN - never 0 - where an input is UNKNOWN/NaN or no rule fires.
 
+A rule base of **one** input (the camera's eq. 1 roughness) maps every cell through the
+same function of one number. For centroid defuzzification over continuous piecewise-linear
+sets :meth:`RuleBase.infer` therefore evaluates that function exactly on a table of input
+values (every breakpoint of the sets plus :data:`TABLE_NODES_PER_PIECE` nodes between each
+two) and interpolates linearly for the cells, where the map is large enough for this to pay
+(:data:`TABLE_MIN_CELLS`): about ten times faster on a 512 x 512 camera map, within
+:data:`TABLE_TOLERANCE` of the exact value (the output is smooth between breakpoints and
+constant outside them; a test checks the bound against the exact path). Strengths,
+UNKNOWN and no-rule cells stay exact per cell.
+
 TOML form (``scale`` optional: the set points of that variable are then in units of
 a named parameter such as ``slope_limit_deg``, and its ``range`` too when
 ``scale_range = true``)::
@@ -61,6 +71,12 @@ AND_OPS = ("min", "product")
 #: Default number of cells inferred at once (memory ~ 1 KB per cell of a chunk; small
 #: chunks keep the working set in cache, which is faster than whole-map passes).
 DEFAULT_CHUNK_CELLS = 1 << 14
+#: One-input table (see module docstring): nodes per piece between two breakpoints, the
+#: smallest map that uses it, and the interpolation error bound it is tested to (in units
+#: of the output range).
+TABLE_NODES_PER_PIECE = 1024
+TABLE_MIN_CELLS = 1 << 16
+TABLE_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,6 +269,7 @@ class RuleBase:
             raise InputError("chunk_cells", f"must be >= 1, got {chunk_cells}")
 
         size = int(np.prod(shape))
+        table = self._one_input_table() if size >= TABLE_MIN_CELLS else None
         flat = {n: a.reshape(-1) for n, a in arrays.items()}
         unk_flat = unk.reshape(-1)
         out = np.zeros(size, np.float64)
@@ -268,7 +285,10 @@ class RuleBase:
             for a in x.values():
                 bad |= ~np.isfinite(a)
             rs = self._rule_strengths(x, bad)
-            value = self._defuzzify(rs)
+            if table is None:
+                value = self._defuzzify(rs)
+            else:
+                value = self._interpolate_table(table, x[self.input_names[0]], rs)
             fired = np.isfinite(value)
             n_in_unknown += int(bad.sum())
             n_no_rule += int((~fired & ~bad).sum())
@@ -280,6 +300,45 @@ class RuleBase:
         return Inference(output=out.reshape(shape), unknown=out_unknown.reshape(shape),
                          strengths={k: v.reshape(shape) for k, v in strengths.items()},
                          n_no_rule_fired=n_no_rule, n_input_unknown=n_in_unknown)
+
+    def _one_input_table(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(nodes, values)`` of the exact output over the input's breakpoints, or None
+        where the table does not apply (several inputs, another defuzzification, a set that
+        is not piecewise linear or has a vertical edge)."""
+        if len(self.inputs) != 1 or self.defuzz != "centroid":
+            return None
+        sets = list(self.inputs[0].sets.values())
+        if not all(m.is_piecewise_linear for m in sets):
+            return None
+        xs = [m.polyline()[0] for m in sets]
+        if any(np.any(np.diff(v) <= 0) for v in xs):
+            return None  # a vertical edge: the output jumps there
+        bps = np.unique(np.concatenate(xs))
+        if bps.size < 2:
+            return None
+        t = np.linspace(0.0, 1.0, TABLE_NODES_PER_PIECE + 1)[:-1]
+        nodes = np.append((bps[:-1, None] + t[None, :] * np.diff(bps)[:, None]).ravel(),
+                          bps[-1])
+        name = self.input_names[0]
+        values = self._defuzzify(self._rule_strengths({name: nodes},
+                                                      np.zeros(nodes.size, bool)))
+        return nodes, values
+
+    def _interpolate_table(self, table, x: np.ndarray, rule_strengths) -> np.ndarray:
+        """Output of each cell from the table; NaN where no rule fires (exactly: from the
+        cell's own strengths); cells next to a node without output take the exact path."""
+        nodes, values = table
+        fired = np.zeros(x.shape, bool)
+        for s in rule_strengths:
+            fired |= s > 0
+        # beyond the outer breakpoints every set, hence the output, is constant
+        xc = np.clip(x, nodes[0], nodes[-1])
+        out = np.interp(xc, nodes, values)
+        out[~fired] = np.nan
+        odd = fired & ~np.isfinite(out)
+        if odd.any():
+            out[odd] = self._defuzzify([s[odd] for s in rule_strengths])
+        return out
 
     def _rule_strengths(self, x: dict[str, np.ndarray], bad: np.ndarray) -> list[np.ndarray]:
         degrees: dict[tuple[str, str], np.ndarray] = {}

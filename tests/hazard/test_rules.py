@@ -276,3 +276,48 @@ def test_bad_rule_bases_raise_input_error():
         RuleBase([v], out, [Rule({"s": "LOW"}, "SAFE")]).infer({"x": np.zeros(3)})
     with pytest.raises(InputError, match="weight"):
         Rule({"s": "LOW"}, "SAFE", weight=2.0)
+
+
+def test_one_input_table_matches_the_exact_centroid_and_skfuzzy():
+    """Large one-input maps go through the interpolated table (hazard.fuzzy.rules): it
+    stays within TABLE_TOLERANCE of the exact closed form, cell by cell, UNKNOWN and
+    no-rule cells included, and agrees with scikit-fuzzy like the exact path."""
+    from hazard.fuzzy import rules as rules_mod
+
+    rb = load_rule_base("camera", intensity_scale=200.0)
+    rng = np.random.default_rng(5)
+    n = rules_mod.TABLE_MIN_CELLS + 1000
+    v = rng.uniform(-5.0, 60.0, n)  # below, across and beyond every breakpoint
+    bps = np.unique(np.concatenate([m.polyline()[0] for m in rb.inputs[0].sets.values()]))
+    v[:bps.size] = bps  # exactly on the breakpoints too
+    v[-50:] = np.nan
+    unknown = np.zeros(n, bool)
+    unknown[-200:-100] = True
+    tabled = rb.infer({"intensity_std": v}, unknown=unknown)
+    exact_rs = rb._rule_strengths({"intensity_std": v}, unknown | np.isnan(v))
+    exact = rb._defuzzify(exact_rs)
+    assert rb._one_input_table() is not None
+    np.testing.assert_array_equal(tabled.unknown, ~np.isfinite(exact) | unknown | np.isnan(v))
+    ok = ~tabled.unknown
+    err = np.max(np.abs(tabled.output[ok] - exact[ok]))
+    assert err <= rules_mod.TABLE_TOLERANCE * 255.0
+    # and against scikit-fuzzy's sampled centroid on a subset (as the exact path is)
+    sub = np.round(v[ok][:800], 2)
+    sim = _skfuzzy_system(rb, {"intensity_std": 0.01, "output": 0.1})
+    sub = np.clip(sub, 0.0, 200.0)
+    ref = _skfuzzy_run(sim, {"intensity_std": sub})
+    got = rb.infer({"intensity_std": np.concatenate([sub, np.full(n - sub.size, 10.0)])})
+    assert np.max(np.abs(got.output[:sub.size] - ref)) < 1e-3
+
+
+def test_one_input_table_is_not_used_where_it_would_be_wrong():
+    """Several inputs, mean-of-maxima (jumps) and vertical set edges take the exact path."""
+    assert load_rule_base("table1")._one_input_table() is None
+    d = load_rule_base("camera", intensity_scale=200.0).to_dict()
+    d["defuzz"] = "mom"
+    assert RuleBase.from_dict(d)._one_input_table() is None
+    x = FuzzyVariable("x", {"LOW": LeftShoulder(0.5, 0.5), "HIGH": RightShoulder(0.5, 0.5)},
+                      range=(0.0, 1.0))
+    rb = RuleBase([x], hazard_output_variable(),
+                  [Rule({"x": "LOW"}, "SAFE"), Rule({"x": "HIGH"}, "UNSAFE")])
+    assert rb._one_input_table() is None
