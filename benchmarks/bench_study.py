@@ -14,17 +14,21 @@ one process, each run into its own fresh temporary folder:
   what every sample of a long study sees; and, beside it, the same Dask run from a cold
   start (starting the cluster, its processes' imports, Dr.Jit kernels and terrain: a
   fixed cost per run, about 1.5-2 s here, that a 24-sample run cannot hide);
-* in the in-process loop, the share of the sample time spent outside rendering and ray
-  casting (target <= 25 %): ``time.perf_counter`` wrappers, installed by monkeypatching in
-  this process only, attribute time to the functions that call Mitsuba
+* the share of the sample time spent outside rendering and ray casting (target <= 25 %),
+  in the Dask workers (one more warm run with the wrappers installed in each worker
+  through ``Client.run``) and in the in-process loop: ``time.perf_counter`` wrappers,
+  installed by monkeypatching, attribute time to the functions that call Mitsuba
   (:func:`renderers.camera.render_radiance`, :func:`renderers.camera.trace_ground_truth`,
   the ray kernel of :func:`renderers.rays.measure_beams`); further wrappers split the rest
   into stages (exclusive times: a stage's own time minus that of wrapped stages it calls)
   to name the hot spots outside rendering.
 
 Before the timed runs one sample runs in this process into a throw-away folder (it fills
-Dr.Jit's on-disk kernel cache, which the Dask workers then also use); the in-process loop
-therefore starts warm, the Dask run pays for its worker processes' start-up.
+Dr.Jit's on-disk kernel cache, which the Dask workers then also use). Where the share
+stands (2 cores): a sample writes about 20 MB of uncompressed EXR, infers a 512^2 camera
+T-hazard map, fuses, scores and records, about 100-150 ms, beside about 200 ms of Mitsuba
+work at 512^2 and 16 spp; two one-thread workers on two cores slow both parts alike, so
+the share is about the same in the workers as in process.
 
 Run: ``.venv/bin/python benchmarks/bench_study.py [--workers 2] [--threads 2]`` (a few
 minutes on 2 cores).

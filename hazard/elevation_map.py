@@ -139,10 +139,13 @@ def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes:
     ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & grid.contains(x, y)
     if not ok.all():
         x, y, z = x[ok], y[ok], z[ok]
-    r, c = grid.rc_of(x, y)
+    # the points are inside the grid, so their distances from its NW corner in cells are
+    # >= 0 and truncation is the floor of GeoGrid.rc_of (without its np.floor passes)
+    r = ((grid.origin_y_m - y) / grid.cell_size_m).astype(np.int64)
+    c = ((x - grid.origin_x_m) / grid.cell_size_m).astype(np.int64)
     # a point exactly on the south or east outer edge belongs to the last row / column
-    np.clip(r, 0, grid.rows - 1, out=r)
-    np.clip(c, 0, grid.cols - 1, out=c)
+    np.minimum(r, grid.rows - 1, out=r)
+    np.minimum(c, grid.cols - 1, out=c)
     flat = r * grid.cols + c
     n = grid.rows * grid.cols
     # one pass over the points per statistic (bincount), one over the cells

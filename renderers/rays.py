@@ -11,18 +11,22 @@ directions are generated in it from the per-beam directions and the per-sub-ray 
 normal is one gather from a per-triangle normal table built once per scene
 (:func:`face_normals`, the same float32 arithmetic as Mitsuba's surface interaction,
 which would cost about a quarter of the ray tracing), and incidence, range window,
-albedo and power are computed in the same kernel; each beam's return is then reduced
-from its sub-rays with ``drjit.block_reduce``. Pose and model values enter the kernel as
-opaque parameters, so new frames reuse the compiled kernel. In scalar variants the same
-model runs in numpy over :meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray
-loop: correct but slow, meant for small scans).
+albedo and power are computed in the same kernel; each beam's return is reduced from its
+sub-rays with ``drjit.block_reduce`` - first and last returns (min / max, exact in any
+order) inside the ray kernel, sums from the evaluated powers in a fixed order, so that
+scans stay bit-reproducible. :func:`measure_beams` then runs the range measurement (noise
+from per-beam PCG32 streams, quantisation, range gate, points) as a second, per-beam
+kernel. Pose and model values enter the kernels as opaque parameters, so new frames reuse
+the compiled kernels. In scalar variants the same model runs in numpy over
+:meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but slow,
+meant for small scans).
 
-Cost (``benchmarks/bench_sensors.py``): the radar's whole scan costs about what a bare
-``scene.ray_intersect`` of its rays costs. The lidar's stays above 1.2 times a bare
-trace of its 1 M coherent rays, which Embree traces at about 90 M rays/s on 2 cores:
-the normal gather (about 5 %), the in-kernel directions (about 9 %), the beam reductions
-and kernel tracing (about 1 ms each) and the per-beam numpy work on 65 536 beams (seeded
-noise, points, product, gridding: a few ms) do not vanish beside it.
+Cost (``benchmarks/bench_sensors.py``, 2 cores): the ray kernel of a 256 x 256 x 16
+lidar scan costs about what ``scene.ray_intersect`` of the same rays costs with its
+returned interaction evaluated (15 ms; 1.3 times the distance-only trace: building the
+sub-ray directions in the kernel and the normal gather); the measurement, the product
+and the gridding of 65 536 beams add about 3 ms. The radar's wide bundles cost the
+tracer far more per ray, so its extra work hardly shows.
 
 Per sub-ray ``s`` of beam ``b`` (range ``t_s``, incidence angle ``i_s`` between the ray
 and the surface normal, albedo ``a_s`` at the hit, profile weight ``w_s`` with
@@ -621,8 +625,9 @@ class MeasuredBeams:
         Unit beam-centre directions as traced, world frame.
     points_scene_m : float32, shape (B, 3)
         Measured points ``origin + range * direction`` in the scene frame
-        (:class:`renderers.frame.SceneFrame`: world minus its offset), float32 as the
-        range-scan product stores them; the origin where not ``valid``.
+        (world minus the scene frame's offset), float32 as the range-scan product stores
+        them; 0 (the scene-frame origin, i.e. the product's ``points_offset_m``) where
+        not ``valid``.
     """
 
     range_m: np.ndarray
@@ -672,6 +677,7 @@ def measure_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
                                   min_range_m=min_range_m, max_range_m=max_range_m, rng=rng)
         o = ts.frame.to_scene(pose.position)
         pts = (o[None, :] + r[:, None] * ret.directions).astype(np.float32)
+        pts[~valid] = 0.0
         return MeasuredBeams(range_m=r, valid=valid, power=ret.power,
                              directions=ret.directions, points_scene_m=pts)
     mi = mitsuba()
@@ -695,7 +701,7 @@ def measure_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
              & (r <= dr.opaque(mi.Float, float(max_range_m))))
     r = dr.select(valid, r, 0.0)
     o = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in ts.frame.to_scene(pose.position)))
-    p = o + r * d_beam
+    p = dr.select(valid, o + r * d_beam, 0.0)
     dr.eval(r, valid, p)
     pts = np.empty((n_beams, 3), dtype=np.float32)
     for i in range(3):

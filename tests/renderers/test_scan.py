@@ -106,3 +106,23 @@ def test_range_scan_checks_shapes():
     np.testing.assert_array_equal(s.range_m, [[5, 0, 5], [0, 0, 0]])
     np.testing.assert_array_equal(s.x_m, [[1, 0, 1], [0, 0, 0]])
     assert s.valid_points()[0].tolist() == [1.0, 1.0]
+
+
+@pytest.mark.parametrize("origin", [(0.0, 0.0), (3.4e6, -1.2e6)])
+def test_scan_frame_products_are_already_canonical(variant, origin):
+    """scan_frame builds its RangeScan without the normalising __post_init__: the arrays
+    must be exactly what that normalisation makes of them (zeros and the offset where not
+    valid, float32-snapped points), here with beams that miss the terrain too."""
+    import dataclasses
+
+    from renderers.lidar import LidarModel, scan_lidar
+
+    ts = _scene(*origin)
+    scan = scan_lidar(ts, Pose(origin[0] + 6.0, origin[1], 30.0, Attitude(0.0, 25.0, 0.0)),
+                      LidarModel(rows=24, cols=24, fov_x_deg=50.0, fov_y_deg=50.0), seed=4)
+    assert 0 < scan.valid.sum() < scan.valid.size  # some beams miss
+    rebuilt = RangeScan(**{f.name: getattr(scan, f.name) for f in dataclasses.fields(scan)})
+    _assert_same(scan, rebuilt)
+    off = np.asarray(scan.points_offset_m)
+    assert np.all(scan.points[~scan.valid] == off)
+    assert np.all(scan.range_m[~scan.valid] == 0) and np.all(scan.intensity[~scan.valid] == 0)
