@@ -21,14 +21,15 @@ beams at 500 m). The per-face normal table the scans gather from
 (:func:`renderers.rays.face_normals`) is built once per scene, like the BVH, and reported
 with the scene build.
 
-Where the lidar stands (2 cores, llvm_ad_rgb): its ray kernel costs about what
-``scene.ray_intersect`` with its interaction evaluated costs (15 ms for 1 M coherent
-rays); the distance-only trace is cheaper (about 11.5 ms, 90 M rays/s), because the scan
-builds its sub-ray directions in the kernel (about 1.5 ms) and gathers each hit's normal
-(about 1 ms). After the kernel, the 65 536 beams' range measurement and product (about
-1.5 ms) and gridding (about 1.5 ms) put the whole scan at about 1.3 times the baseline.
-The radar's 65 536 sub-rays spread over a wide footprint cost the ray tracer far more per
-ray, so its extra work is a small share.
+Where the lidar stands (2 cores, llvm_ad_rgb): its sub-ray directions are computed once
+per pattern in the sensor frame and only rotated in the kernel, so its ray kernel (about
+14 ms for 1 M coherent rays) costs what ``scene.ray_intersect`` with ``t`` and ``n``
+evaluated costs, about 1.24 times the distance-only trace (11.5 ms, 90 M rays/s: the
+normal gather, power and beam reductions). After the kernel, the 65 536 beams' range
+measurement and product (about 1 ms) and gridding (about 1.5 ms) put the whole scan at
+1.1-1.2 times the bare call and about 1.47 times the distance-only trace. The radar's
+65 536 sub-rays spread over a wide footprint cost the ray tracer far more per ray, so its
+extra work is a small share.
 
 Run: ``.venv/bin/python benchmarks/bench_sensors.py [--repeats N] [--threads N]``.
 """
@@ -191,10 +192,14 @@ def main(argv=None) -> int:
         fns.update({key: fn for key, (fn, _) in baselines.items()})
         for fn in fns.values():
             fn()
-        # interleave to share the machine's noise between them; best of N each
+        # interleave to share the machine's noise between them; best of N each. Each timed
+        # call follows an untimed call of the same function, so that none is timed in the
+        # cache and allocator state its predecessor left (the default-arguments baseline
+        # allocates some 100 MB of surface interaction): every figure is a steady state
         best = dict.fromkeys(fns, np.inf)
         for _ in range(args.repeats):
             for key, fn in fns.items():
+                fn()
                 best[key] = min(best[key], _best(fn, 1))
         t_whole = best["whole"]
         n_beams = model.rows * model.cols

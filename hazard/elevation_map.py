@@ -127,10 +127,7 @@ def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes:
     ElevationMap
         All UNKNOWN (no error) when no point falls on the grid.
     """
-    if reducer not in REDUCERS:
-        raise InputError("reducer", f"must be one of {', '.join(REDUCERS)}, got {reducer!r}")
-    if max_hole_cells is not None and int(max_hole_cells) < 1:
-        raise InputError("max_hole_cells", f"must be >= 1 or None, got {max_hole_cells!r}")
+    _check_gridding(reducer, max_hole_cells)
     x = np.asarray(x_m, dtype=np.float64).ravel()
     y = np.asarray(y_m, dtype=np.float64).ravel()
     z = np.asarray(z_m, dtype=np.float64).ravel()
@@ -139,6 +136,20 @@ def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes:
     ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & grid.contains(x, y)
     if not ok.all():
         x, y, z = x[ok], y[ok], z[ok]
+    return _grid_inside(x, y, z, grid, reducer, fill_holes, max_hole_cells, metadata)
+
+
+def _check_gridding(reducer: str, max_hole_cells: int | None) -> None:
+    if reducer not in REDUCERS:
+        raise InputError("reducer", f"must be one of {', '.join(REDUCERS)}, got {reducer!r}")
+    if max_hole_cells is not None and int(max_hole_cells) < 1:
+        raise InputError("max_hole_cells", f"must be >= 1 or None, got {max_hole_cells!r}")
+
+
+def _grid_inside(x: np.ndarray, y: np.ndarray, z: np.ndarray, grid: GeoGrid, reducer: str,
+                 fill_holes: bool, max_hole_cells: int | None,
+                 metadata: dict | None) -> ElevationMap:
+    """:func:`grid_points` for float64 points already known finite and inside ``grid``."""
     # the points are inside the grid, so their distances from its NW corner in cells are
     # >= 0 and truncation is the floor of GeoGrid.rc_of (without its np.floor passes)
     r = ((grid.origin_y_m - y) / grid.cell_size_m).astype(np.int64)
@@ -222,14 +233,21 @@ def elevation_from_scan(scan, cell_size_m: float | None = None, grid: GeoGrid | 
         point and no ``grid`` was given (there is nothing to cover).
     """
     x, y, z = scan.valid_points()
-    if grid is None:
-        if cell_size_m is None:
-            raise InputError("cell_size_m", "give a cell size or a grid")
-        grid = grid_covering(x, y, cell_size_m)
     meta = {"sensor": getattr(scan, "sensor", "unknown")}
     pose = getattr(scan, "pose", None)
     if pose is not None:
         meta["pose"] = pose.to_dict()
+    if grid is None:
+        if cell_size_m is None:
+            raise InputError("cell_size_m", "give a cell size or a grid")
+        _check_gridding(reducer, max_hole_cells)
+        x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
+        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        if not ok.all():
+            x, y, z = x[ok], y[ok], z[ok]
+        # a grid covering the points holds every one of them: no containment test
+        grid = grid_covering(x, y, cell_size_m)
+        return _grid_inside(x, y, z, grid, reducer, fill_holes, max_hole_cells, meta)
     return grid_points(x, y, z, grid, reducer=reducer, fill_holes=fill_holes,
                        max_hole_cells=max_hole_cells, metadata=meta)
 

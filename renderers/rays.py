@@ -4,9 +4,10 @@ An active sensor (METHOD.md section 3, the paper's lidar and radar of section II
 Table II) is modelled as a set of **beams**, each a bundle of ``K`` **sub-rays** spread
 over the beam's angular footprint and weighted by its intensity (or antenna) profile.
 
-In JIT variants all ``B * K`` sub-rays are traced in one Dr.Jit kernel: the sub-ray
-directions are generated in it from the per-beam directions and the per-sub-ray offsets
-(nothing of size ``B * K`` is built in numpy), the rays go through
+In JIT variants all ``B * K`` sub-rays are traced in one Dr.Jit kernel: their
+directions are computed once per beam pattern in the sensor frame
+(:func:`sensor_subray_directions`, kept on the scene) and rotated into the world in the
+kernel (nothing of size ``B * K`` is built in numpy per frame), the rays go through
 ``scene.ray_intersect_preliminary`` (distance and triangle only), the hit's geometric
 normal is one gather from a per-triangle normal table built once per scene
 (:func:`face_normals`, the same float32 arithmetic as Mitsuba's surface interaction,
@@ -22,11 +23,11 @@ the compiled kernels. In scalar variants the same model runs in numpy over
 meant for small scans).
 
 Cost (``benchmarks/bench_sensors.py``, 2 cores): the ray kernel of a 256 x 256 x 16
-lidar scan costs about what ``scene.ray_intersect`` of the same rays costs with its
-returned interaction evaluated (15 ms; 1.3 times the distance-only trace: building the
-sub-ray directions in the kernel and the normal gather); the measurement, the product
-and the gridding of 65 536 beams add about 3 ms. The radar's wide bundles cost the
-tracer far more per ray, so its extra work hardly shows.
+lidar scan (14 ms) costs about what ``scene.ray_intersect`` of the same rays costs with
+``t`` and ``n`` evaluated, 1.24 times the distance-only trace (the normal gather, power
+and reductions); the measurement, the product and the gridding of 65 536 beams add about
+2.5 ms, 1.1-1.2 times that call in all. The radar's wide bundles cost the tracer far more
+per ray, so its extra work hardly shows.
 
 Per sub-ray ``s`` of beam ``b`` (range ``t_s``, incidence angle ``i_s`` between the ray
 and the surface normal, albedo ``a_s`` at the hit, profile weight ``w_s`` with
@@ -304,6 +305,57 @@ def face_normals(ts):
     return normals
 
 
+_SUBRAYS_KEY = "renderers.rays.sensor_subrays"
+#: Sub-ray patterns kept per scene by :func:`sensor_subray_directions` (12 bytes a ray).
+_SUBRAY_PATTERNS_KEPT = 4
+
+
+def sensor_subray_directions(ts, tan_right, tan_up, offsets, handedness: float = 1.0):
+    """Unit sub-ray directions of a beam pattern in the **sensor** frame, on the device.
+
+    Sub-ray ``s`` of beam ``b`` is ``normalize(d + ox_s u + oy_s v)`` with ``d`` the beam
+    direction ``normalize(tan_right, tan_up, 1)``, ``u`` the sensor's right axis made
+    perpendicular to it and ``v = handedness * d x u`` (the construction of
+    :func:`beam_bases`, which the world frame's rotation carries over, its determinant
+    being ``handedness``). A frame's world directions are then one rotation per ray, so
+    the ray kernel reads them ready-made instead of building each from its beam (about
+    2 ms, 15 % of the kernel, for 1 M lidar sub-rays). Computed in float64, stored as
+    float32, and kept on the scene (``ts.extra``, the last few patterns) because a sensor
+    model's pattern does not change from frame to frame.
+
+    Returns
+    -------
+    (sx, sy, sz) : tuple of mitsuba.Float, each of length ``B * K`` (beam-major)
+    """
+    mi = mitsuba()
+
+    tr = np.ascontiguousarray(tan_right, dtype=np.float64).ravel()
+    tu = np.ascontiguousarray(tan_up, dtype=np.float64).ravel()
+    off = np.ascontiguousarray(offsets, dtype=np.float64).reshape(-1, 2)
+    # found by comparing the pattern itself (a few entries; cheaper than hashing 1 MB)
+    cache = ts.extra.setdefault(_SUBRAYS_KEY, [])
+    for i, (pattern, dirs) in enumerate(cache):
+        p_tr, p_tu, p_off, p_hand = pattern
+        if (p_hand == handedness and p_tr.shape == tr.shape and p_off.shape == off.shape
+                and np.array_equal(p_off, off) and np.array_equal(p_tr, tr)
+                and np.array_equal(p_tu, tu)):
+            cache.append(cache.pop(i))  # most recently used last
+            return dirs
+    d = np.stack([tr, tu, np.ones_like(tr)], axis=-1)
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    u = np.array([1.0, 0.0, 0.0]) - d[:, :1] * d
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    v = handedness * np.cross(d, u)
+    dirs = (d[:, None, :] + off[None, :, 0, None] * u[:, None, :]
+            + off[None, :, 1, None] * v[:, None, :])
+    dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+    dirs = dirs.reshape(-1, 3).astype(np.float32)
+    out = tuple(mi.Float(np.ascontiguousarray(dirs[:, i])) for i in range(3))
+    cache.append(((tr.copy(), tu.copy(), off.copy(), float(handedness)), out))
+    del cache[:-_SUBRAY_PATTERNS_KEPT]
+    return out
+
+
 def _albedo_lookup(ts, p_scene, active):
     """Albedo at scene-frame hit points: the surface's map (nearest cell) or its constant."""
     mi = mitsuba()
@@ -400,7 +452,6 @@ def _trace_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range
     n_beams = dr.width(tr)
     k = int(np.shape(weights)[0])
     off = np.asarray(offsets, dtype=np.float32)
-    off_x, off_y = mi.Float(off[:, 0]), mi.Float(off[:, 1])
     w_s = mi.Float(np.asarray(weights, dtype=np.float32))
     normals = face_normals(ts) if use_face_normals else None
     # narrow bundles (a lidar's) trace fastest as coherent packets, wide ones (a radar's
@@ -424,15 +475,16 @@ def _trace_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range
         u = dr.normalize(right - dr.dot(right, d) * d)
         return d, u, dr.cross(d, u)
 
-    # sub-ray index -> (beam, sub-ray); all directions are built inside the ray kernel.
-    # Beam-major order keeps a packet inside one narrow beam: tracing the same rays
-    # sub-ray-major (a packet across 8 beams) measured 3.4 times slower.
+    # sub-ray index -> (beam, sub-ray). Beam-major order keeps a packet inside one narrow
+    # beam: tracing the same rays sub-ray-major (a packet across 8 beams) measured 3.4
+    # times slower. The sensor-frame directions are computed once per pattern; here each
+    # is rotated into the world (rot's columns are right, up, boresight).
     idx = dr.arange(mi.UInt32, n_beams * k)
     beam = idx // k
     sub = idx - beam * k
-    db, ub, vb = beam_frame(dr.gather(mi.Float, tr, beam), dr.gather(mi.Float, tu, beam))
-    d = dr.normalize(db + dr.gather(mi.Float, off_x, sub) * ub
-                     + dr.gather(mi.Float, off_y, sub) * vb)
+    sx, sy, sz = sensor_subray_directions(ts, tan_right, tan_up, offsets,
+                                          float(np.sign(np.linalg.det(rot))))
+    d = right * sx + up * sy + bore * sz
     o = opaque3(mi.Point3f, ts.frame.to_scene(pose.position))
     ray = mi.Ray3f(o, d)
     ray.maxt = t_max * (1.0 + 1e-6)
@@ -614,15 +666,13 @@ class MeasuredBeams:
 
     Attributes
     ----------
-    range_m : float64
+    range_m : float32
         Measured range along the beam centre (m, noise, quantisation and gate applied);
         0 where not ``valid``.
     valid : bool
         The beam returned and its measured range passed the range gate.
-    power : float64
-        Received power, as :attr:`BeamReturns.power`.
-    directions : float64, shape (B, 3)
-        Unit beam-centre directions as traced, world frame.
+    power : float32
+        Received power, as :attr:`BeamReturns.power`; 0 where not ``valid``.
     points_scene_m : float32, shape (B, 3)
         Measured points ``origin + range * direction`` in the scene frame
         (world minus the scene frame's offset), float32 as the range-scan product stores
@@ -633,7 +683,6 @@ class MeasuredBeams:
     range_m: np.ndarray
     valid: np.ndarray
     power: np.ndarray
-    directions: np.ndarray
     points_scene_m: np.ndarray
 
 
@@ -678,8 +727,9 @@ def measure_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
         o = ts.frame.to_scene(pose.position)
         pts = (o[None, :] + r[:, None] * ret.directions).astype(np.float32)
         pts[~valid] = 0.0
-        return MeasuredBeams(range_m=r, valid=valid, power=ret.power,
-                             directions=ret.directions, points_scene_m=pts)
+        return MeasuredBeams(range_m=r.astype(np.float32), valid=valid,
+                             power=np.where(valid, ret.power, 0.0).astype(np.float32),
+                             points_scene_m=pts)
     mi = mitsuba()
     import drjit as dr
 
@@ -702,11 +752,10 @@ def measure_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     r = dr.select(valid, r, 0.0)
     o = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in ts.frame.to_scene(pose.position)))
     p = dr.select(valid, o + r * d_beam, 0.0)
-    dr.eval(r, valid, p)
+    power = dr.select(valid, p_sum, 0.0)
+    dr.eval(r, valid, p, power)
     pts = np.empty((n_beams, 3), dtype=np.float32)
     for i in range(3):
         pts[:, i] = np.asarray(p[i])
-    return MeasuredBeams(range_m=np.asarray(r, dtype=np.float64),
-                         valid=np.asarray(valid, dtype=bool),
-                         power=np.asarray(p_sum, dtype=np.float64),
-                         directions=_to_numpy3(d_beam, n_beams), points_scene_m=pts)
+    return MeasuredBeams(range_m=np.asarray(r), valid=np.asarray(valid, dtype=bool),
+                         power=np.asarray(power), points_scene_m=pts)

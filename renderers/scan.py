@@ -167,6 +167,8 @@ class RangeScan:
     def valid_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(x, y, z)`` of the valid beams only, each shape ``(n_valid,)``."""
         v = self.valid
+        if v.all():  # views, not copies, for the common full-coverage frame
+            return self.x_m.ravel(), self.y_m.ravel(), self.z_m.ravel()
         return self.x_m[v], self.y_m[v], self.z_m[v]
 
     @property
@@ -283,9 +285,9 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
     meta.update(metadata or {})
     v2 = valid.reshape(shape)
     return RangeScan._from_canonical(
-        range_m=beams.range_m.astype(np.float32).reshape(shape), valid=v2,
+        range_m=beams.range_m.reshape(shape), valid=v2,
         x_m=px.reshape(shape), y_m=py.reshape(shape), z_m=pz.reshape(shape),
-        intensity=_zero_where_invalid(beams.power.astype(np.float32).reshape(shape), v2),
+        intensity=beams.power.reshape(shape),
         tan_right=np.asarray(tan_right, dtype=np.float64),
         tan_up=np.asarray(tan_up, dtype=np.float64), pose=actual, sensor=sensor, model=model,
         seed=int(seed), points_offset_m=offset, metadata=meta)

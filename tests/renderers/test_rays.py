@@ -157,3 +157,32 @@ def test_scalar_variant_scans_through_per_ray_intersections(variant):
     np.testing.assert_allclose(out["radar"]["range"], rad.range_m, rtol=1e-5)
     # and the centroid lies beyond the beam-centre range (footprint on a plane)
     assert np.all(rad.range_m > 300.0 / -rad.directions[..., 2])
+
+
+def test_sensor_frame_subrays_rotate_into_the_world_construction(variant):
+    """The cached sensor-frame sub-ray directions, rotated by a tilted pose, are the
+    directions the numpy path builds in the world (Pose.directions + beam_bases)."""
+    if not variant.startswith(("llvm", "cuda")):
+        pytest.skip(f"device arrays of a JIT variant, not {variant}")
+    from renderers.rays import beam_bases, flash_tangents, sensor_subray_directions, subray_pattern
+
+    ts = _scene(_wavy_terrain(16))
+    tr, tu = flash_tangents(5, 7, 30.0, 20.0)
+    off, _ = subray_pattern(9, 0.02, lambda psi: np.exp(-psi))
+    pose = Pose(1.0, 2.0, 50.0, Attitude(7.0, -11.0, 33.0))
+    rot = pose.rotation()
+    s = np.stack([np.asarray(c) for c in sensor_subray_directions(
+        ts, tr, tu, off, float(np.sign(np.linalg.det(rot))))], axis=-1).astype(np.float64)
+    db = pose.directions(tr.ravel(), tu.ravel())
+    u, v = beam_bases(db, pose)
+    want = (db[:, None, :] + off[None, :, 0, None] * u[:, None, :]
+            + off[None, :, 1, None] * v[:, None, :])
+    want = (want / np.linalg.norm(want, axis=-1, keepdims=True)).reshape(-1, 3)
+    np.testing.assert_allclose(s @ rot.T, want, atol=2e-7)
+    # kept on the scene: the same arrays for the same pattern, a few patterns at most
+    again = sensor_subray_directions(ts, tr, tu, off, float(np.sign(np.linalg.det(rot))))
+    assert again is sensor_subray_directions(ts, tr, tu, off,
+                                             float(np.sign(np.linalg.det(rot))))
+    for k in range(2, 8):
+        sensor_subray_directions(ts, tr, tu, subray_pattern(k, 0.02, np.cos)[0])
+    assert len(ts.extra["renderers.rays.sensor_subrays"]) <= 4
