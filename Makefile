@@ -52,10 +52,11 @@ test: setup sysdeps
 	$(PY) -m pytest
 
 # Frames at three sun elevations, then a small study end to end and its report;
-# the last line printed is the path of report.html. Reruns resume the study.
+# the last line printed is the path of report.html. Reruns resume the study (and replace
+# one left by an older version of its config).
 demo: setup sysdeps
 	$(VENV)/bin/landsight demo --out $(DEMO_OUT)/frames
-	$(VENV)/bin/landsight run studies/configs/demo.toml --out $(DEMO_OUT)/study
+	$(VENV)/bin/landsight run studies/configs/demo.toml --out $(DEMO_OUT)/study --replace
 	$(VENV)/bin/landsight report $(DEMO_OUT)/study
 
 bench: setup

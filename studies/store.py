@@ -71,6 +71,24 @@ class StudyStore:
             raise InputError("--out", f"{self.root} is not empty and holds no study; choose an "
                                       "empty or new folder")
 
+    def remove_other_study(self, config_hash: str) -> bool:
+        """Delete the folder when it holds a landsight study with another config hash
+        (``study.json`` present); anything else - this study, an empty folder, a folder
+        that is no study - is left alone. Returns True when it deleted."""
+        import shutil
+
+        f = self.root / STUDY_FILE
+        if not (self.root.is_dir() and f.is_file()):
+            return False
+        try:
+            other = read_json(f).get("config_hash")
+        except (json.JSONDecodeError, OSError):
+            other = None
+        if other == config_hash:
+            return False
+        shutil.rmtree(self.root)
+        return True
+
     def initialise(self, study_doc: dict) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
         self.samples_dir.mkdir(exist_ok=True)

@@ -17,6 +17,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=None,
                    help="LocalCluster worker processes (default: one per core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--replace", action="store_true",
+                   help="if --out holds another landsight study (a different config hash), "
+                        "delete it first instead of refusing; a folder that is not a study "
+                        "is never deleted")
     p.set_defaults(func=_run)
 
 
@@ -28,6 +32,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
     study = load_study(args.study)
+    if args.replace:
+        from studies.store import StudyStore
+
+        if StudyStore(args.out).remove_other_study(study.hash()):
+            print(f"removed the other study in {args.out}")
     summary = run_study(study, args.out, scheduler=args.scheduler, workers=args.workers,
                         progress=not args.no_progress, variant=args.variant)
     print(f"study {study.name}: {summary.total} samples, {summary.done} run, "

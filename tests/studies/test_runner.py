@@ -101,6 +101,19 @@ def test_rerun_skips_and_foreign_folder_refused(tmp_path, capsys):
     assert main(["run", str(other), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "--out" in err and "different study" in err and len(err.strip().splitlines()) == 1
+    # --replace deletes the other study; it never deletes a folder that is not a study
+    assert main(["run", str(other), "--out", str(out), "--workers", "1", "--no-progress",
+                 "--replace"]) == 0
+    assert "removed the other study" in capsys.readouterr().out
+    import json
+
+    doc = json.loads((out / "study.json").read_text())
+    assert doc["name"] == "other" and len(list(out.glob("samples/*/record.json"))) == 2
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    (plain / "notes.txt").write_text("mine")
+    assert main(["run", str(other), "--out", str(plain), "--no-progress", "--replace"]) == 2
+    assert (plain / "notes.txt").read_text() == "mine"
 
 
 def test_bad_study_writes_nothing(tmp_path, capsys):
