@@ -181,6 +181,17 @@ def _merge(per_worker: dict) -> StageTimer:
     return total
 
 
+def _settle(*done: Path) -> None:
+    """Delete finished runs' folders and flush the page cache to disk, so that a timed run
+    does not write while the kernel writes back the previous runs' gigabyte of EXR."""
+    import os
+    import shutil
+
+    for d in done:
+        shutil.rmtree(d, ignore_errors=True)
+    os.sync()
+
+
 def _coverage_by_altitude(out_dir: Path) -> dict:
     """Per altitude, the smallest over the sun elevations of: the camera's valid-pixel
     share and the lidar's and radar's returned-beam shares (sensor products read back)."""
@@ -271,24 +282,33 @@ def main(argv=None) -> int:
         print(f"warm-up: 1 sample in process, {time.perf_counter() - t0:.1f} s "
               f"({warm.done} done, {warm.failed} failed)")
 
+        _settle()
         t0 = time.perf_counter()
         cold_sum = run_study(study, tmp / "dask-cold", workers=args.workers, progress=False)
         t_dask_cold = time.perf_counter() - t0
+        _settle(tmp / "dask-cold")
 
         # the steady state of a long study: a cluster that is up and whose workers have
         # run a sample (imports, Dr.Jit kernels, the terrain's world), like the in-process
         # loop after its warm-up sample
         from distributed import Client, LocalCluster
 
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None, silence_logs=40) as cluster:
+        from studies.runner import local_worker_environment
+
+        with local_worker_environment():  # as run_study's own LocalCluster
+            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,
+                                   processes=True, dashboard_address=None, silence_logs=40)
+        with cluster:
             warm_up = study_config(SUN_ELEVATIONS_DEG[: 2 * args.workers], ALTITUDES_M[:1])
             run_study(warm_up, tmp / "dask-warm-up", scheduler=cluster.scheduler_address,
                       progress=False)
+            _settle(tmp / "dask-warm-up")
             t0 = time.perf_counter()
             dask_sum = run_study(study, tmp / "dask", scheduler=cluster.scheduler_address,
                                  progress=False)
             t_dask = time.perf_counter() - t0
+            dask_sample_s = _sample_seconds(tmp / "dask")
+            _settle(tmp / "dask")
             # the same study once more with the stage wrappers in the workers (not timed
             # as a whole: the wrappers cost a little)
             with Client(cluster.scheduler_address) as client:
@@ -296,6 +316,8 @@ def main(argv=None) -> int:
                 run_study(study, tmp / "dask-staged", scheduler=cluster.scheduler_address,
                           progress=False)
                 worker_timer = _merge(client.run(_collect_timer))
+        staged_sample_s = _sample_seconds(tmp / "dask-staged")
+        _settle(tmp / "dask-staged")
 
         timer = StageTimer()
         with instrumented(timer):
@@ -310,8 +332,7 @@ def main(argv=None) -> int:
         cover = _coverage_by_altitude(tmp / "inline")
 
         sample_s = _sample_seconds(tmp / "inline")
-        dask_sample_s = _sample_seconds(tmp / "dask")
-        staged_sample_s = _sample_seconds(tmp / "dask-staged")
+
         hot = _profile_hot_spots(study_config(suns[:1], alts[-1:]), tmp / "profile",
                                  args.threads)
 

@@ -24,6 +24,7 @@ from hazard.rulebases import load_rule_base
 from hazard.terrain_features import terrain_features, window_cells
 from scenes.errors import InputError
 from scenes.grid import GeoGrid
+from scenes.stats import percentile
 
 #: Project default: the camera's intensity scale is this percentile of the valid pixels
 #: (a robust white level), so the camera sets read V as a fraction of scene brightness.
@@ -108,11 +109,16 @@ def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, gr
 
 def default_intensity_scale(intensity: np.ndarray, unknown: np.ndarray | None = None) -> float:
     """Robust white level: the :data:`INTENSITY_SCALE_PERCENTILE` of the valid pixels."""
-    img = np.asarray(intensity, dtype=np.float64)
-    valid = np.isfinite(img) if unknown is None else np.isfinite(img) & ~np.asarray(unknown)
+    raw = np.asarray(intensity)
+    # integer images (a camera's DN) keep their type: scenes.stats.percentile reads their
+    # order statistics off a histogram
+    valid = (np.ones(raw.shape, bool) if raw.dtype.kind in "iu"
+             else np.isfinite(raw.astype(np.float64, copy=False)))
+    if unknown is not None:
+        valid &= ~np.asarray(unknown, dtype=bool)
     if not valid.any():
         raise InputError("intensity", "has no valid pixel (all UNKNOWN or NaN)")
-    scale = float(np.percentile(img[valid], INTENSITY_SCALE_PERCENTILE))
+    scale = percentile(raw.ravel() if valid.all() else raw[valid], INTENSITY_SCALE_PERCENTILE)
     if not scale > 0:
         raise InputError("intensity", "image is black (white level <= 0); give intensity_scale")
     return scale
@@ -158,7 +164,7 @@ def camera_hazard(intensity: np.ndarray, grid: GeoGrid, unknown: np.ndarray | No
         n = window_cells(lander.footprint_m if window_m is None else window_m, grid.cell_size_m)
         window_px = (n, n)
     if intensity_scale is None:
-        intensity_scale = default_intensity_scale(img, unknown)
+        intensity_scale = default_intensity_scale(intensity, unknown)
     rb = _rule_base(rule_base, "camera", lander, ("intensity_std",),
                     intensity_scale=intensity_scale)
     v, unk = intensity_std(img, window_px, unknown)

@@ -238,9 +238,12 @@ def preview_8bit(frame: CameraFrame, percentile: float = 99.5) -> np.ndarray:
     The ``percentile`` of the valid pixels' DN maps to 255 (a display choice), so
     dark low-sun frames stay visible; an all-dark frame stays black.
     """
-    dn = frame.dn.astype(np.float64)
-    vals = dn[frame.valid] if frame.valid.any() else dn.ravel()
-    top = float(np.percentile(vals, percentile)) if vals.size else 0.0
+    from scenes.stats import percentile as percentile_of
+
+    dn = frame.dn
+    valid = frame.valid
+    vals = dn.ravel() if valid.all() or not valid.any() else dn[valid]
+    top = percentile_of(vals, percentile) if vals.size else 0.0
     if top <= 0:
         return np.zeros(dn.shape, np.uint8)
     return np.clip(np.rint(dn * (255.0 / top)), 0, 255).astype(np.uint8)

@@ -108,7 +108,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     gsd_m = config.spacecraft.altitude_m * cam.ifov_mrad * 1e-3
     window_px = _odd((cc.window_m or lander.footprint_m) / gsd_m)
     image_grid = GeoGrid(0.0, 0.0, 1.0, *frame.shape)  # image space until fusion places it
-    hz = camera_hazard(frame.dn.astype(np.float64), image_grid, unknown=~frame.valid,
+    hz = camera_hazard(frame.dn, image_grid, unknown=~frame.valid,
                        window_px=window_px, lander=lander, sensor="camera",
                        rule_base=_rules_ref(config.rules.camera),
                        keep_strengths=False)
@@ -216,11 +216,13 @@ def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
     (ground truth from the renderer; NaN where the camera saw nothing)."""
     from hazard.elevation_map import grid_points
 
-    # world x, y of the valid pixels only (not the whole float64 position image)
-    p = frame.position_m[frame.valid]
+    # world x, y of the valid pixels only, one channel at a time (selecting whole
+    # (H, W, 3) rows with the mask costs 15 times more)
+    v = frame.valid
     off = frame.scene_frame.offset
-    sh = frame.shadow[frame.valid].astype(np.float64)
-    m = grid_points(p[:, 0] + off[0], p[:, 1] + off[1], sh, grid, reducer="mean")
+    x = frame.position_m[..., 0][v] + off[0]
+    y = frame.position_m[..., 1][v] + off[1]
+    m = grid_points(x, y, frame.shadow[v].astype(np.float64), grid, reducer="mean")
     return np.where(m.unknown, np.nan, m.elevation_m)
 
 

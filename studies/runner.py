@@ -117,9 +117,26 @@ def _make_client(scheduler: str | None, workers: int | None, n_tasks: int):
                                             f"({exc})") from None
     n = workers or os.cpu_count() or 1
     n = max(1, min(n, n_tasks))
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+    with local_worker_environment():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
+
+
+def local_worker_environment():
+    """Dask configuration for the worker processes of a LocalCluster started here.
+
+    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which makes glibc
+    hand memory back to the system at almost every free and - by fixing the thresholds -
+    serve every allocation above 128 kB with a fresh ``mmap``. A sample allocates and
+    frees many camera-sized arrays, and paying their page faults again and again made
+    the numpy stages of a sample 2-3 times slower in a worker than in a plain process.
+    Unsetting it gives the workers glibc's own adaptive thresholds, like any process.
+    (Clusters given by ``--scheduler`` keep their own configuration.)
+    """
+    import dask
+
+    return dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
 
 
 def run_study(study: StudyConfig, out_dir: str | os.PathLike, scheduler: str | None = None,
