@@ -24,11 +24,19 @@ one process, each run into its own fresh temporary folder:
   to name the hot spots outside rendering.
 
 Before the timed runs one sample runs in this process into a throw-away folder (it fills
-Dr.Jit's on-disk kernel cache, which the Dask workers then also use). Where the share
-stands (2 cores): a sample writes about 20 MB of uncompressed EXR, infers a 512^2 camera
-T-hazard map, fuses, scores and records, about 100-150 ms, beside about 200 ms of Mitsuba
-work at 512^2 and 16 spp; two one-thread workers on two cores slow both parts alike, so
-the share is about the same in the workers as in process.
+Dr.Jit's on-disk kernel cache, which the Dask workers then also use). Between timed runs
+the finished runs' folders are deleted and the page cache flushed (``os.sync``): each run
+writes about 0.5 GB of uncompressed EXR, and a run that writes while the kernel writes
+back its predecessors' data measured its EXR writes three times slower.
+
+Where it stands (2 cores): in the workers, which give every stage of a sample one core,
+about 23-24 % of the sample time is outside Mitsuba (a sample writes about 20 MB of EXR,
+infers a 512^2 camera T-hazard map, fuses, scores and records: about 90 ms beside about
+300 ms of one-thread Mitsuba work at 512^2 and 16 spp). The in-process loop gives
+Mitsuba both cores but the pipeline's numpy work only one, so there the share reads
+about 36 %. The workers run without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``
+(:func:`studies.runner.local_worker_environment`); with it, their numpy stages ran 2-3
+times slower than in this process and the share read 40 %.
 
 Run: ``.venv/bin/python benchmarks/bench_study.py [--workers 2] [--threads 2]`` (a few
 minutes on 2 cores).
