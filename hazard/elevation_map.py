@@ -128,15 +128,24 @@ def grid_points(x_m, y_m, z_m, grid: GeoGrid, reducer: str = "mean", fill_holes:
         All UNKNOWN (no error) when no point falls on the grid.
     """
     _check_gridding(reducer, max_hole_cells)
+    x, y, z = _finite_points(x_m, y_m, z_m, grid)
+    return _grid_inside(x, y, z, grid, reducer, fill_holes, max_hole_cells, metadata)
+
+
+def _finite_points(x_m, y_m, z_m, grid: GeoGrid | None = None):
+    """The points as flat float64 arrays, without non-finite ones (and, with ``grid``,
+    without those outside it)."""
     x = np.asarray(x_m, dtype=np.float64).ravel()
     y = np.asarray(y_m, dtype=np.float64).ravel()
     z = np.asarray(z_m, dtype=np.float64).ravel()
     if not (x.shape == y.shape == z.shape):
         raise InputError("points", f"x, y, z sizes differ: {x.size}, {y.size}, {z.size}")
-    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & grid.contains(x, y)
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+    if grid is not None:
+        ok &= grid.contains(x, y)
     if not ok.all():
         x, y, z = x[ok], y[ok], z[ok]
-    return _grid_inside(x, y, z, grid, reducer, fill_holes, max_hole_cells, metadata)
+    return x, y, z
 
 
 def _check_gridding(reducer: str, max_hole_cells: int | None) -> None:
@@ -241,10 +250,7 @@ def elevation_from_scan(scan, cell_size_m: float | None = None, grid: GeoGrid | 
         if cell_size_m is None:
             raise InputError("cell_size_m", "give a cell size or a grid")
         _check_gridding(reducer, max_hole_cells)
-        x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
-        ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
-        if not ok.all():
-            x, y, z = x[ok], y[ok], z[ok]
+        x, y, z = _finite_points(x, y, z)
         # a grid covering the points holds every one of them: no containment test
         grid = grid_covering(x, y, cell_size_m)
         return _grid_inside(x, y, z, grid, reducer, fill_holes, max_hole_cells, meta)

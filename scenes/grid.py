@@ -158,7 +158,7 @@ class GeoGrid:
     def rc_of(self, x_m, y_m) -> tuple[np.ndarray, np.ndarray]:
         """Integer ``(row, col)`` of the cell containing each point (may be out of range)."""
         # floor of the distance from the outer edge in cells: the same cell as rounding
-        # fractional_rc_of, without its two float round trips (and 40 % faster)
+        # fractional_rc_of, without its two float round trips
         x_m = np.asarray(x_m, dtype=np.float64)
         y_m = np.asarray(y_m, dtype=np.float64)
         r = np.floor((self.origin_y_m - y_m) / self.cell_size_m)
