@@ -1,6 +1,6 @@
 """Held-out targets of the calibrated Table I sets, side by side with the paper-reading sets.
 
-Runs the calibration of ``landsight calibrate`` (:mod:`studies.calibrate`) with the Gale
+Runs the calibration of ``landsight calibrate`` (:mod:`landsight.studies.calibrate`) with the Gale
 HiRISE DEM held out when the shared data folder is present, checks that it reproduces
 the shipped ``hazard/rules/table1.toml``, and prints per held-out terrain kind the
 precision and recall of the landable calls (footprint minimum of T at the site
@@ -15,12 +15,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 
 def main() -> int:
-    from hazard.rulebases import rule_base_path
-    from studies.calibrate import comparison_lines, run_calibration, targets_met
+    from landsight.hazard.rulebases import rule_base_path
+    from landsight.studies.calibrate import comparison_lines, run_calibration, targets_met
 
     gale = Path(__file__).resolve().parents[2] / "shared" / "data" / "real" / \
         "mars_gale_1m" / "dem.tif"

@@ -16,14 +16,14 @@ import time
 
 import numpy as np
 
-from fusion.alignment import align
-from fusion.certainty import certainty_factor, certainty_inputs, load_certainty_rules
-from fusion.fuse import fuse_maps
-from fusion.sensors import SensorIntrinsics, SensorMapInput
-from fusion.site import select_site
-from hazard.maps import HazardMap
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
+from landsight.fusion.alignment import align
+from landsight.fusion.certainty import certainty_factor, certainty_inputs, load_certainty_rules
+from landsight.fusion.fuse import fuse_maps
+from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+from landsight.fusion.site import select_site
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
 
 N = 2048
 CELL_M = 0.25

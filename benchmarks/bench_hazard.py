@@ -20,15 +20,12 @@ import argparse
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from hazard.image_roughness import intensity_std  # noqa: E402
-from hazard.rulebases import load_rule_base  # noqa: E402
-from hazard.terrain_features import terrain_features  # noqa: E402
+from landsight.hazard.image_roughness import intensity_std  # noqa: E402
+from landsight.hazard.rulebases import load_rule_base  # noqa: E402
+from landsight.hazard.terrain_features import terrain_features  # noqa: E402
 
 
 def _best(fn, repeat=3):

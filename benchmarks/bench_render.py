@@ -38,14 +38,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 SMALL_PX, SMALL_SPP = 256, 4  # the image used for the llvm/scalar comparison
 
 
 def dem(n: int):
     """A procedural default terrain (fractal relief, craters, rocks, cliff) of n x n cells."""
-    from scenes.procedural import generate
+    from landsight.scenes.procedural import generate
 
     return generate("default", seed=1, size_cells=n, cell_size_m=0.5)
 
@@ -62,14 +61,14 @@ def timed(fn, repeats: int) -> tuple[float, object]:
 
 def small_render_seconds(tscene, repeats: int) -> float:
     """Median time of a bare SMALL_PX^2 render at SMALL_SPP (after one warm-up)."""
-    from renderers.camera import (
+    from landsight.renderers.camera import (
         CameraModel,
         RenderSettings,
         nadir_altitude_for_footprint,
         render_radiance,
     )
-    from scenes.pose import Pose
-    from studies.cli.render import FOOTPRINT_FILL
+    from landsight.scenes.pose import Pose
+    from landsight.studies.cli.render import FOOTPRINT_FILL
 
     cam = CameraModel(SMALL_PX, SMALL_PX, 1.25 * 1024 / SMALL_PX)
     pose = Pose(0, 0, nadir_altitude_for_footprint(cam, tscene.terrain.grid.width_m,
@@ -80,9 +79,9 @@ def small_render_seconds(tscene, repeats: int) -> float:
 
 
 def child_scalar(repeats: int) -> None:
-    from renderers.backend import set_variant
-    from renderers.scene import build_scene
-    from scenes.sun import Sun
+    from landsight.renderers.backend import set_variant
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.sun import Sun
 
     set_variant()
     tscene = build_scene(dem(1024), Sun(30.0, 135.0))
@@ -93,7 +92,7 @@ def fidelity(terrain, repeats: int) -> None:
     """Reflectance models vs Lambert, disc vs point sun at equal penumbra noise."""
     import mitsuba as mi
 
-    from renderers.camera import (
+    from landsight.renderers.camera import (
         CameraModel,
         RenderSettings,
         mitsuba_sensor,
@@ -101,11 +100,11 @@ def fidelity(terrain, repeats: int) -> None:
         render_radiance,
         trace_ground_truth,
     )
-    from renderers.regolith import preset_surface
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from scenes.sun import Sun
-    from studies.cli.render import FOOTPRINT_FILL
+    from landsight.renderers.regolith import preset_surface
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.scenes.sun import Sun
+    from landsight.studies.cli.render import FOOTPRINT_FILL
 
     cam = CameraModel()
     pose = Pose(0, 0, nadir_altitude_for_footprint(cam, terrain.grid.width_m, FOOTPRINT_FILL))
@@ -188,7 +187,7 @@ def main() -> None:
     if args.fidelity_only:
         import drjit as dr
 
-        from renderers.backend import set_variant
+        from landsight.renderers.backend import set_variant
 
         variant = set_variant()
         print(f"landsight render benchmark (fidelity): variant {variant}, "
@@ -198,8 +197,8 @@ def main() -> None:
 
     import drjit as dr
 
-    from renderers.backend import set_variant
-    from renderers.camera import (
+    from landsight.renderers.backend import set_variant
+    from landsight.renderers.camera import (
         CameraModel,
         RenderSettings,
         integrator_dict,
@@ -207,10 +206,10 @@ def main() -> None:
         nadir_altitude_for_footprint,
         render_frame,
     )
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from scenes.sun import Sun
-    from studies.cli.render import FOOTPRINT_FILL
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.scenes.sun import Sun
+    from landsight.studies.cli.render import FOOTPRINT_FILL
 
     variant = set_variant()
     import mitsuba as mi

@@ -13,12 +13,12 @@ processes; ratios within one process are what counts):
   needs from it), with only ``t`` (Dr.Jit then drops everything but the distance: the
   cheapest trace there is), and with default arguments (all flags, incoherent);
 * the ratios of the whole scan to each, and where the whole scan's time goes: the ray
-  kernel and beam reductions (:func:`renderers.rays.cast_beams`), the range measurement
+  kernel and beam reductions (:func:`landsight.renderers.rays.cast_beams`), the range measurement
   and product, and the gridding.
 
 Maps are gridded at each sensor's ground sample distance (0.5 m for the lidar's 1 mrad
 beams at 500 m). The per-face normal table the scans gather from
-(:func:`renderers.rays.face_normals`) is built once per scene, like the BVH, and reported
+(:func:`landsight.renderers.rays.face_normals`) is built once per scene, like the BVH, and reported
 with the scene build.
 
 Where the lidar stands (2 cores, llvm_ad_rgb): its sub-ray directions are computed once
@@ -43,17 +43,17 @@ import numpy as np
 
 
 def _terrain(n: int = 1024, cell_size_m: float = 1.0):
-    """The DEM: procedural rock field if :mod:`scenes.procedural` exists, else a rough
+    """The DEM: procedural rock field if :mod:`landsight.scenes.procedural` exists, else a rough
     synthetic surface (sines plus smoothed noise)."""
     try:
-        from scenes.procedural import generate
+        from landsight.scenes.procedural import generate
 
         return generate("rockfield", 1, n, cell_size_m)
     except ImportError:
         from scipy import ndimage
 
-        from scenes.grid import GeoGrid
-        from scenes.terrain import Terrain
+        from landsight.scenes.grid import GeoGrid
+        from landsight.scenes.terrain import Terrain
 
         g = GeoGrid.centered(n, n, cell_size_m)
         x, y = g.meshgrid()
@@ -80,8 +80,8 @@ def _bare(ts, scan, offsets, max_range_m, with_normals=False, default_call=False
     surface interaction evaluated)."""
     import drjit as dr
 
-    from renderers.backend import mitsuba
-    from renderers.rays import COHERENT_MAX_SPREAD, beam_bases
+    from landsight.renderers.backend import mitsuba
+    from landsight.renderers.rays import COHERENT_MAX_SPREAD, beam_bases
 
     mi = mitsuba()
     dirs = scan.directions.reshape(-1, 3)
@@ -121,17 +121,17 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     args = ap.parse_args(argv)
 
-    from renderers.backend import set_variant
+    from landsight.renderers.backend import set_variant
 
     variant = set_variant(threads=args.threads)
     import drjit as dr
 
-    from hazard.elevation_map import elevation_from_scan
-    from renderers.lidar import LidarModel, scan_lidar
-    from renderers.radar import RadarModel, scan_radar
-    from renderers.rays import cast_beams, face_normals, model_tangents
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
+    from landsight.hazard.elevation_map import elevation_from_scan
+    from landsight.renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.rays import cast_beams, face_normals, model_tangents
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
 
     terrain = _terrain()
     t0 = time.perf_counter()

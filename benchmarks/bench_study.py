@@ -6,9 +6,9 @@ ground at every altitude (120-400 m: above the radar's 100 m minimum range; the 
 outermost sub-rays, 22 deg off nadir, land 162 m out at 400 m). Measured side by side in
 one process, each run into its own fresh temporary folder:
 
-* samples/s through Dask (:func:`studies.runner.run_study`, a LocalCluster of 2 worker
+* samples/s through Dask (:func:`landsight.studies.runner.run_study`, a LocalCluster of 2 worker
   processes x 1 thread) against a plain in-process loop over the same samples
-  (:func:`studies.runner.run_study_inline`, 1 process, 2 Dr.Jit threads); their ratio
+  (:func:`landsight.studies.runner.run_study_inline`, 1 process, 2 Dr.Jit threads); their ratio
   (target >= 1.0: the engine costs nothing on one machine), both warm - the cluster up and
   its workers past one sample each, the loop past its warm-up sample - since that is
   what every sample of a long study sees; and, beside it, the same Dask run from a cold
@@ -18,8 +18,9 @@ one process, each run into its own fresh temporary folder:
   in the Dask workers (one more warm run with the wrappers installed in each worker
   through ``Client.run``) and in the in-process loop: ``time.perf_counter`` wrappers,
   installed by monkeypatching, attribute time to the functions that call Mitsuba
-  (:func:`renderers.camera.render_radiance`, :func:`renderers.camera.trace_ground_truth`,
-  the ray kernel of :func:`renderers.rays.measure_beams`); further wrappers split the rest
+  (:func:`landsight.renderers.camera.render_radiance`,
+  :func:`landsight.renderers.camera.trace_ground_truth`, the ray kernel of
+  :func:`landsight.renderers.rays.measure_beams`); further wrappers split the rest
   into stages (exclusive times: a stage's own time minus that of wrapped stages it calls)
   to name the hot spots outside rendering.
 
@@ -35,7 +36,7 @@ infers a 512^2 camera T-hazard map, fuses, scores and records: about 90 ms besid
 300 ms of one-thread Mitsuba work at 512^2 and 16 spp). The in-process loop gives
 Mitsuba both cores but the pipeline's numpy work only one, so there the share reads
 about 36 %. The workers run without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``
-(:func:`studies.runner.local_worker_environment`); with it, their numpy stages ran 2-3
+(:func:`landsight.studies.runner.local_worker_environment`); with it, their numpy stages ran 2-3
 times slower than in this process and the share read 40 %.
 
 Run: ``.venv/bin/python benchmarks/bench_study.py [--workers 2] [--threads 2]`` (a few
@@ -46,54 +47,55 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
 import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 SUN_ELEVATIONS_DEG = [10.0, 20.0, 30.0, 45.0, 60.0, 80.0]
 ALTITUDES_M = [120.0, 200.0, 300.0, 400.0]
 
 #: Functions that call Mitsuba to render or cast rays: (module, attribute).
 MITSUBA_CALLS = (
-    ("renderers.camera", "render_radiance"),
-    ("renderers.camera", "trace_ground_truth"),
-    ("renderers.rays", "_trace_jit"),
-    ("renderers.rays", "_cast_numpy"),
+    ("landsight.renderers.camera", "render_radiance"),
+    ("landsight.renderers.camera", "trace_ground_truth"),
+    ("landsight.renderers.rays", "_trace_jit"),
+    ("landsight.renderers.rays", "_cast_numpy"),
 )
 
 #: Further stages of a sample, for the breakdown of the time outside Mitsuba. A function
 #: imported by name into another module is patched there too (second and later entries).
 STAGES = (
-    ("terrain generation", [("studies.pipeline", "make_terrain")]),
-    ("scene build, BVH (renderers.scene.build_scene)", [("renderers.scene", "build_scene")]),
-    ("ground truth (hazard.truth.ground_truth)", [("hazard.truth", "ground_truth")]),
-    ("camera frame, rest (sensor chain)", [("renderers.camera", "render_frame")]),
-    ("camera EXR write (renderers.frame.write_frame)", [("renderers.frame", "write_frame")]),
+    ("terrain generation", [("landsight.studies.pipeline", "make_terrain")]),
+    ("scene build, BVH (renderers.scene.build_scene)",
+     [("landsight.renderers.scene", "build_scene")]),
+    ("ground truth (hazard.truth.ground_truth)", [("landsight.hazard.truth", "ground_truth")]),
+    ("camera frame, rest (sensor chain)", [("landsight.renderers.camera", "render_frame")]),
+    ("camera EXR write (renderers.frame.write_frame)",
+     [("landsight.renderers.frame", "write_frame")]),
     ("camera PNG preview (renderers.frame.write_preview_png)",
-     [("renderers.frame", "write_preview_png")]),
-    ("camera T-hazard (hazard.thazard.camera_hazard)", [("hazard.thazard", "camera_hazard")]),
-    ("lidar/radar frame, rest (noise, product)", [("renderers.lidar", "scan_frame"),
-                                                  ("renderers.radar", "scan_frame")]),
-    ("scan EXR writes", [("renderers.scan", "write_scan")]),
-    ("elevation gridding", [("hazard.elevation_map", "elevation_from_scan")]),
-    ("elevation GeoTIFF writes", [("hazard.elevation_map", "write_geotiff")]),
-    ("lidar/radar T-hazard", [("hazard.thazard", "active_sensor_hazard")]),
-    ("hazard-map EXR writes", [("hazard.maps", "HazardMap.write")]),
-    ("fusion (align, certainty, F-hazard)", [("fusion.pipeline", "fuse_sensors")]),
-    ("camera shadow on the fused grid", [("studies.pipeline", "_shadow_on_grid")]),
-    ("site selection", [("fusion.site", "select_site")]),
-    ("metrics", [("studies.metrics", "cell_metrics")]),
+     [("landsight.renderers.frame", "write_preview_png")]),
+    ("camera T-hazard (hazard.thazard.camera_hazard)",
+     [("landsight.hazard.thazard", "camera_hazard")]),
+    ("lidar/radar frame, rest (noise, product)", [("landsight.renderers.lidar", "scan_frame"),
+                                                  ("landsight.renderers.radar", "scan_frame")]),
+    ("scan EXR writes", [("landsight.renderers.scan", "write_scan")]),
+    ("elevation gridding", [("landsight.hazard.elevation_map", "elevation_from_scan")]),
+    ("elevation GeoTIFF writes", [("landsight.hazard.elevation_map", "write_geotiff")]),
+    ("lidar/radar T-hazard", [("landsight.hazard.thazard", "active_sensor_hazard")]),
+    ("hazard-map EXR writes", [("landsight.hazard.maps", "HazardMap.write")]),
+    ("fusion (align, certainty, F-hazard)", [("landsight.fusion.pipeline", "fuse_sensors")]),
+    ("camera shadow on the fused grid", [("landsight.studies.pipeline", "_shadow_on_grid")]),
+    ("site selection", [("landsight.fusion.site", "select_site")]),
+    ("metrics", [("landsight.studies.metrics", "cell_metrics")]),
 )
 
 
 def study_config(sun_elevations=SUN_ELEVATIONS_DEG, altitudes=ALTITUDES_M):
-    """The benchmark study, built in code through :func:`studies.config.parse_study`."""
-    from studies.config import parse_study
+    """The benchmark study, built in code through :func:`landsight.studies.config.parse_study`."""
+    from landsight.studies.config import parse_study
 
     return parse_study({
         "schema_version": 1,
@@ -207,8 +209,8 @@ def _coverage_by_altitude(out_dir: Path) -> dict:
 
     import numpy as np
 
-    from renderers.frame import read_frame
-    from renderers.scan import read_scan
+    from landsight.renderers.frame import read_frame
+    from landsight.renderers.scan import read_scan
 
     out: dict[float, dict[str, float]] = {}
     for sdir in sorted((out_dir / "samples").iterdir()):
@@ -237,7 +239,7 @@ def _profile_hot_spots(study, out_dir: Path, threads: int, top: int = 12) -> lis
     import cProfile
     import pstats
 
-    from studies.runner import run_study_inline
+    from landsight.studies.runner import run_study_inline
 
     prof = cProfile.Profile()
     t0 = time.perf_counter()
@@ -269,9 +271,9 @@ def main(argv=None) -> int:
     suns, alts = ((SUN_ELEVATIONS_DEG[::5], ALTITUDES_M[::3]) if args.quick
                   else (SUN_ELEVATIONS_DEG, ALTITUDES_M))
 
-    from renderers.backend import set_variant
-    from studies.config import expand_sweep
-    from studies.runner import run_study, run_study_inline
+    from landsight.renderers.backend import set_variant
+    from landsight.studies.config import expand_sweep
+    from landsight.studies.runner import run_study, run_study_inline
 
     variant = set_variant(threads=args.threads)
     study = study_config(suns, alts)
@@ -301,7 +303,7 @@ def main(argv=None) -> int:
         # loop after its warm-up sample
         from distributed import Client, LocalCluster
 
-        from studies.runner import local_worker_environment
+        from landsight.studies.runner import local_worker_environment
 
         with local_worker_environment():  # as run_study's own LocalCluster
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,

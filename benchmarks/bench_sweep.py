@@ -1,7 +1,8 @@
 """Benchmark of study loading and sweep expansion at 1e5 samples.
 
 A study TOML with a 100 x 1000 sweep (sun elevation x altitude) is loaded
-(:func:`studies.config.load_study`), expanded (:func:`studies.config.expand_sweep`, a lazy
+(:func:`landsight.studies.config.load_study`), expanded
+(:func:`landsight.studies.config.expand_sweep`, a lazy
 product), and its sample ids and ``study.json`` sample list are computed, as
 ``landsight run`` does before the first task. Time (best of ``--repeats``) and peak
 Python memory (tracemalloc) of that whole step. Targets: <= 2 s and <= 200 MB. The
@@ -19,8 +20,6 @@ import time
 import tracemalloc
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 TARGET_S = 2.0
 TARGET_MB = 200.0
 STUDY = """schema_version = 1
@@ -36,8 +35,8 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
 
-    from scenes.errors import InputError
-    from studies.config import expand_sweep, load_study, parse_study
+    from landsight.core.errors import InputError
+    from landsight.studies.config import expand_sweep, load_study, parse_study
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "big.toml"

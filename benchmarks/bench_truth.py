@@ -1,4 +1,4 @@
-"""Benchmark of the lander-contact truth (:mod:`hazard.contact`) against its brute force.
+"""Benchmark of the lander-contact truth (:mod:`landsight.hazard.contact`) against its brute force.
 
 The issue's case: a 1024 x 1024 DEM at 0.1 m, the 3.4 m plate on four 0.5 m pads, 16
 headings. Two procedural terrains (hilly ``default`` and the ``rockfield``), each timed
@@ -19,11 +19,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 TARGET_S = 2.0
 TARGET_SPEEDUP = 100.0
@@ -35,10 +32,10 @@ def main() -> int:
     ap.add_argument("--brute-cells", type=int, default=4, help="cells per side brute-forced")
     args = ap.parse_args()
 
-    from hazard.contact import lander_contact
-    from hazard.lander import load_lander
-    from hazard.truth import surface_with_rock_peaks
-    from scenes.procedural import generate
+    from landsight.hazard.contact import lander_contact
+    from landsight.hazard.lander import load_lander
+    from landsight.hazard.truth import surface_with_rock_peaks
+    from landsight.scenes.procedural import generate
     from tests.hazard.contact_reference import reference_contact
 
     lander = load_lander("hda-reference", yaw_samples=16)

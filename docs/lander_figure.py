@@ -1,18 +1,15 @@
 """Draw ``docs/img/lander_model.png``: the lander-contact model on a small terrain.
 
 Run: ``.venv/bin/python docs/lander_figure.py``. The numbers in the figure are what
-:func:`hazard.contact.lander_contact` computes for the drawn lander; the resting plane
+:func:`landsight.hazard.contact.lander_contact` computes for the drawn lander; the resting plane
 drawn is recomputed here from the pads' contact heights as the model states it.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main() -> Path:
@@ -22,8 +19,8 @@ def main() -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
-    from hazard.contact import contact_geometry, lander_contact
-    from hazard.lander import load_lander
+    from landsight.hazard.contact import contact_geometry, lander_contact
+    from landsight.hazard.lander import load_lander
 
     s = 0.05
     n = 121

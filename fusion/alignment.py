@@ -4,7 +4,7 @@ Implements Howard & Seraji 2004, section II-D (METHOD.md section 5) in two forms
 
 Nadir form (the paper, eqs. 2-4)
     The spacecraft is assumed to point straight down. Sensor ``i``, mounted at offset
-    ``(o_x, o_y)`` and tilted by ``(theta_x, theta_y)`` (:class:`scenes.pose.Mount`:
+    ``(o_x, o_y)`` and tilted by ``(theta_x, theta_y)`` (:class:`landsight.scenes.pose.Mount`:
     ``theta_x`` = roll, toward +x; ``theta_y`` = pitch, toward +y), at altitude ``h``
     images a footprint whose centroid is offset from the spacecraft by
 
@@ -26,7 +26,7 @@ General form (beyond the paper: its first stated limitation)
     spacecraft with untilted sensors both forms give the same grid and values.
 
 Translation, UNKNOWN border padding and scaling to the common resolution are then one
-step: every placed map is resampled (:mod:`fusion.resample`, nearest or area-weighted,
+step: every placed map is resampled (:mod:`landsight.fusion.resample`, nearest or area-weighted,
 chosen per map) onto the common grid (:func:`common_grid`: by default the coarsest cell
 size and an extent, centred on the common centre, that holds every map - the largest
 extent when the maps are concentric), so cells a sensor did not see are UNKNOWN.
@@ -39,12 +39,12 @@ from typing import Literal
 
 import numpy as np
 
-from fusion.resample import Method, check_method, resample_map
-from fusion.sensors import SensorIntrinsics, SensorMapInput, check_inputs
-from hazard.maps import HazardMap
-from scenes.errors import InputError, require_range
-from scenes.grid import GeoGrid
-from scenes.pose import Mount, Pose
+from landsight.core.errors import InputError, require_range
+from landsight.fusion.resample import Method, check_method, resample_map
+from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput, check_inputs
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Mount, Pose
 
 Form = Literal["general", "nadir"]
 FORMS = ("general", "nadir")
@@ -184,7 +184,7 @@ def place_image_map(value: np.ndarray, unknown: np.ndarray, sensor_pose: Pose,
     """Project an image-space hazard map onto the ground plane (inverse projection).
 
     Every target cell centre is projected into the image with the pinhole model of
-    :mod:`fusion.sensors` from the sensor's full pose; cells outside the image (or
+    :mod:`landsight.fusion.sensors` from the sensor's full pose; cells outside the image (or
     behind the sensor) are UNKNOWN.
 
     Parameters
@@ -379,7 +379,7 @@ def place_general(sensor: SensorMapInput, ground_z_m: float, method: Method = "n
 
     An image-space map is projected with :func:`place_image_map` (onto ``grid`` when
     given, else onto its own footprint grid); a world-grid map is returned as it is
-    (or resampled onto ``grid``). ``layers`` as in :func:`fusion.resample.resample_map`.
+    (or resampled onto ``grid``). ``layers`` as in :func:`landsight.fusion.resample.resample_map`.
     """
     h = sensor.hazard
     keep = set(h.layers) if layers is True else set(layers or ())

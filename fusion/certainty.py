@@ -4,7 +4,7 @@ Howard & Seraji 2004, section II-E (METHOD.md section 6). Each sensor carries it
 certainty rule set - data, one TOML file per sensor in ``fusion/rules/`` - fuzzy on the
 spacecraft's distance to the surface (``altitude_m``: NEAR / DISTANT / FAR) with the
 certainty ``beta`` as output (LOW / MEDIUM / HIGH), defuzzified by the paper's
-peak/area weighted average (the hazard engine's :class:`hazard.fuzzy.rules.RuleBase`
+peak/area weighted average (the hazard engine's :class:`landsight.hazard.fuzzy.rules.RuleBase`
 with ``defuzz = "peak_area"``):
 
 =========  ========  =======  =======
@@ -29,7 +29,8 @@ a study. A study picks the family with :func:`rule_set_name` (``"paper"`` or
 ``"sun-aware"``).
 
 Adding a sensor adds its own TOML file (any rule base whose output is ``certainty`` on
-[0, 1]); its name, or a path, goes in :attr:`fusion.sensors.SensorMapInput.certainty_rules`.
+[0, 1]); its name, or a path, goes in
+:attr:`landsight.fusion.sensors.SensorMapInput.certainty_rules`.
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.fuzzy.rules import RuleBase
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.rules import RuleBase
 
 #: Folder of the shipped certainty rule sets.
 RULES_DIR = Path(__file__).resolve().parent / "rules"
@@ -106,7 +107,7 @@ def local_incidence_deg(slope_deg, aspect_deg, sun_elevation_deg: float,
 
     ``cos i = cos(slope) sin(el) + sin(slope) cos(el) cos(az - aspect)``, with the
     aspect the compass direction the slope faces (downhill), clockwise from north, and
-    the sun's azimuth likewise (:mod:`scenes.sun`). 0 = sun straight above the facet,
+    the sun's azimuth likewise (:mod:`landsight.scenes.sun`). 0 = sun straight above the facet,
     90 = grazing, > 90 = facing away (self-shadowed).
 
     Parameters

@@ -11,7 +11,7 @@ With piecewise-linear output sets (triangles, trapezoids, shoulders) both are pi
 linear in ``h`` (literal: piecewise constant): linear between the sets' breakpoints and,
 for the literal form, the crossings of two sets' edges, where the largest set is fixed.
 :class:`ContributionTable` slices the range there once, from the hazard engine's own
-membership functions, peaks and areas (:class:`hazard.fuzzy.defuzz.OutputGeometry`,
+membership functions, peaks and areas (:class:`landsight.hazard.fuzzy.defuzz.OutputGeometry`,
 ``FuzzyVariable.peak/area``), and evaluates a whole map with a bucket search (a few
 compares) and two gathers per sensor - the same numbers as fuzzifying every cell, far
 faster. The value
@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hazard.fuzzy.defuzz import OutputGeometry
-from hazard.fuzzy.membership import PiecewiseLinear
-from hazard.fuzzy.variables import FuzzyVariable
+from landsight.hazard.fuzzy.defuzz import OutputGeometry
+from landsight.hazard.fuzzy.membership import PiecewiseLinear
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 
 def _literal_terms(variable: FuzzyVariable, x) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,7 @@
 
 Implements Howard & Seraji 2004, section II-E, eqs. 5-7 (METHOD.md section 7). For
 every cell each sensor's hazard value ``h_k`` is fuzzified against the output sets of
-the hazard scale (METHOD.md section 2, :func:`hazard.scale.hazard_output_variable`):
+the hazard scale (METHOD.md section 2, :func:`landsight.hazard.scale.hazard_output_variable`):
 
 literal form (the paper's eq. 5)
     ``p_k`` and ``A_k`` are the peak and area of the one set of largest degree
@@ -14,7 +14,7 @@ general form
 
 Both are a peak/area weighted average over the output sets with set weights
 ``w_j = sum_k beta_k [j = argmax]`` (literal) or ``w_j = sum_k beta_k mu_kj`` (general),
-computed with the hazard engine's :func:`hazard.fuzzy.defuzz.peak_area_average`.
+computed with the hazard engine's :func:`landsight.hazard.fuzzy.defuzz.peak_area_average`.
 
 The fused certainty is eq. 7, ``B = (1/n) sum_k beta_k`` with ``n`` the number of
 sensors, and ``beta_k = 0`` where sensor ``k`` is UNKNOWN (the unknown-cell rule), so
@@ -34,14 +34,14 @@ from typing import Literal
 
 import numpy as np
 
-from fusion.contributions import ContributionTable
-from hazard.fuzzy.defuzz import peak_area_average
-from hazard.fuzzy.variables import FuzzyVariable
-from hazard.maps import HazardMap
-from scenes.errors import InputError
-from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from scenes.grid import GeoGrid
-from scenes.png import write_png
+from landsight.core.errors import InputError
+from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.core.png import write_png
+from landsight.fusion.contributions import ContributionTable
+from landsight.hazard.fuzzy.defuzz import peak_area_average
+from landsight.hazard.fuzzy.variables import FuzzyVariable
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
 
 FusionForm = Literal["literal", "general"]
 FUSION_FORMS = ("literal", "general")
@@ -49,7 +49,7 @@ FUSION_FORMS = ("literal", "general")
 
 def default_output_variable() -> FuzzyVariable:
     """The hazard scale's output sets (UNSAFE, VERY-RISKY, RISKY, SAFE on 0..255)."""
-    from hazard.scale import hazard_output_variable
+    from landsight.hazard.scale import hazard_output_variable
 
     return hazard_output_variable()
 
@@ -273,7 +273,7 @@ class FusedMap:
     def write(self, path: str | Path, compression: str = DEFAULT_COMPRESSION) -> Path:
         """EXR with channels exactly ``H``, ``B``, ``unknown``; grid and metadata in the
         header (readable as a HazardMap with value channel ``H`` too); ``compression`` one
-        of :data:`scenes.exr.COMPRESSIONS`."""
+        of :data:`landsight.core.exr.COMPRESSIONS`."""
         meta = {"grid": self.grid.to_dict(), "sensor": "fused", "value_channel": "H",
                 "sensors": list(self.sensors), "metadata": self.metadata}
         return write_exr(path, {"H": self.hazard.value, "B": self.certainty,

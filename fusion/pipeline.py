@@ -1,20 +1,20 @@
 """The whole fusion of one frame: align, weigh, blend (paper Fig. 1, right half).
 
 Howard & Seraji 2004, sections II-D and II-E (METHOD.md sections 5-7): every sensor's
-T-hazard map is placed on a common grid (:mod:`fusion.alignment`), given its
-certainty factor per cell from its own rule set (:mod:`fusion.certainty`), and blended
-into the F-hazard and certainty maps (:mod:`fusion.fuse`). Sensors are a list, so a
-fourth sensor is one more :class:`fusion.sensors.SensorMapInput`.
+T-hazard map is placed on a common grid (:mod:`landsight.fusion.alignment`), given its
+certainty factor per cell from its own rule set (:mod:`landsight.fusion.certainty`), and blended
+into the F-hazard and certainty maps (:mod:`landsight.fusion.fuse`). Sensors are a list, so a
+fourth sensor is one more :class:`landsight.fusion.sensors.SensorMapInput`.
 """
 
 from __future__ import annotations
 
-from fusion.alignment import Alignment, Form, align
-from fusion.certainty import certainty_factor, certainty_inputs, load_certainty_rules
-from fusion.fuse import FusedMap, FusionForm, fuse_maps
-from fusion.sensors import check_inputs
-from hazard.fuzzy.variables import FuzzyVariable
-from scenes.grid import GeoGrid
+from landsight.fusion.alignment import Alignment, Form, align
+from landsight.fusion.certainty import certainty_factor, certainty_inputs, load_certainty_rules
+from landsight.fusion.fuse import FusedMap, FusionForm, fuse_maps
+from landsight.fusion.sensors import check_inputs
+from landsight.hazard.fuzzy.variables import FuzzyVariable
+from landsight.scenes.grid import GeoGrid
 
 
 def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "general",

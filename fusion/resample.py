@@ -2,7 +2,7 @@
 
 Part of the data transformation of Howard & Seraji 2004 (section II-D, METHOD.md
 section 5): after translation, every T-hazard map is "scaled to a common resolution".
-Both grids are north-up :class:`scenes.grid.GeoGrid`; maps are matched through their
+Both grids are north-up :class:`landsight.scenes.grid.GeoGrid`; maps are matched through their
 grids, never by array shape.
 
 Two methods, chosen per map:
@@ -29,9 +29,9 @@ from typing import Literal
 import numpy as np
 import scipy.sparse as sp
 
-from hazard.maps import HazardMap
-from scenes.errors import InputError, require_range
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError, require_range
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
 
 Method = Literal["nearest", "area"]
 METHODS = ("nearest", "area")

@@ -11,7 +11,7 @@ pitch of one cell is ``2 tan(fov/2) / cols``; cell ``(row, col)`` looks along
 
     tan_right = (col + 0.5 - cols / 2) * pitch,   tan_up = (rows / 2 - row - 0.5) * pitch
 
-in the sensor frame of :mod:`scenes.pose` (image right = +col, image up = -row).
+in the sensor frame of :mod:`landsight.scenes.pose` (image right = +col, image up = -row).
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from typing import Literal
 
 import numpy as np
 
-from hazard.maps import HazardMap
-from scenes.errors import InputError, require_range
-from scenes.pose import Mount, Pose
+from landsight.core.errors import InputError, require_range
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.pose import Mount, Pose
 
 Frame = Literal["ground", "image"]
 
@@ -82,7 +82,7 @@ class SensorMapInput:
         The T-hazard map. With ``frame="ground"`` its grid is in world metres (lidar and
         radar maps built from their own ranges); with ``frame="image"`` the array is in
         the sensor's image layout (row 0 = image top) and its grid is ignored until the
-        map is placed on the ground (:func:`fusion.alignment.place_image_map`).
+        map is placed on the ground (:func:`landsight.fusion.alignment.place_image_map`).
     pose : Pose
         Pose of the **spacecraft** reference origin (position in world metres and
         attitude). The sensor's own world pose is ``mount.sensor_pose(pose)``

@@ -14,7 +14,7 @@ For every cell centre ``(x, y)``:
    than a cell). UNKNOWN cells and cells beyond the map edge count as unsafe (-1), so a
    disc touching them never qualifies. ``B_fp`` = minimum of B over the same disc.
 2. A cell **qualifies** when ``H_fp >= safe_threshold`` (default
-   :data:`hazard.classes.SITE_THRESHOLD`, 200: ``SITE_MARGIN`` below what a cell every
+   :data:`landsight.hazard.classes.SITE_THRESHOLD`, 200: ``SITE_MARGIN`` below what a cell every
    sensor calls fully SAFE fuses to in either form of eq. 5, so that no site qualifies by
    floating-point equality - a default of this project), ``B_fp >= min_certainty`` and,
    with ``max_divert_m``, its distance to the target is at most ``max_divert_m``.
@@ -24,7 +24,7 @@ For every cell centre ``(x, y)``:
    sets' plateaus put B; 0 compares B exactly), then the smallest distance to the
    target; remaining ties go to the first cell in row-major order (north first, then
    west). Without a threshold (the paper's rule) the highest hazard class of ``H_fp``
-   (:data:`hazard.classes.CLASS_EDGES`) comes first.
+   (:data:`landsight.hazard.classes.CLASS_EDGES`) comes first.
 4. Alternatives: the next best sites in the same ranking, each at least
    ``separation_m`` (default: the footprint, at least one cell) from every site
    already chosen, so that they are different places rather than neighbouring cells.
@@ -48,12 +48,12 @@ from dataclasses import asdict, dataclass, field, replace
 import cv2
 import numpy as np
 
-from hazard.classes import CLASS_EDGES, CLASS_NAMES, SITE_THRESHOLD, hazard_class
-from hazard.contact import disc_mask
-from hazard.maps import HazardMap
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
+from landsight.hazard.classes import CLASS_EDGES, CLASS_NAMES, SITE_THRESHOLD, hazard_class
+from landsight.hazard.contact import disc_mask
+from landsight.hazard.maps import HazardMap
 
-#: Default safety threshold (see :mod:`hazard.classes`).
+#: Default safety threshold (see :mod:`landsight.hazard.classes`).
 SAFE_THRESHOLD = SITE_THRESHOLD
 
 

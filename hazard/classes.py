@@ -1,6 +1,6 @@
 """Hazard classes and the landing-site threshold, derived from the output sets.
 
-Howard & Seraji 2004, Fig. 2 and eq. 5 (:mod:`hazard.scale`): a hazard value belongs
+Howard & Seraji 2004, Fig. 2 and eq. 5 (:mod:`landsight.hazard.scale`): a hazard value belongs
 to the class of the output set of largest degree, so the class edges are the
 crossovers of neighbouring sets (42.5, 127.5 and 212.5 for the default triangles).
 This module is the one place they are computed; the metrics, the site selection and
@@ -21,8 +21,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from hazard.fuzzy.membership import Triangle
-from hazard.scale import HAZARD_SETS
+from landsight.hazard.fuzzy.membership import Triangle
+from landsight.hazard.scale import HAZARD_SETS
 
 #: Class names, unsafe to safe (the output sets' order).
 CLASS_NAMES = tuple(HAZARD_SETS)

@@ -6,11 +6,12 @@ Mars", JGNC 25(6); Ivanov et al. 2013, "Probabilistic hazard detection for auton
 safe landing", AIAA 2013-5019) rather than the plane fit of Howard & Seraji 2004
 section II-B. For every cell taken as the lander's centre and every heading:
 
-1. **Pad contact height.** Each pad centre (:meth:`hazard.lander.LanderSpec.pad_positions_m`)
+1. **Pad contact height.** Each pad centre
+(:meth:`landsight.hazard.lander.LanderSpec.pad_positions_m`)
    snaps to the nearest cell centre; the pad's contact height is the highest terrain
    under its disc (cells whose centre lies within the pad radius of the snapped
    centre, the centre cell always included). Rock peaks are part of the terrain given
-   (:func:`hazard.truth.surface_with_rock_peaks`).
+   (:func:`landsight.hazard.truth.surface_with_rock_peaks`).
 2. **Resting plane.** The lander comes to rest on three pads: those whose plane lies on
    or above every other pad's contact height (the remaining pads hang at or below
    it), among the triples whose triangle holds the lander's centre (its centre of
@@ -28,7 +29,7 @@ headings (so it is safe only if every heading is). A cell is UNKNOWN where any c
 the evaluation reads (plate and pad discs, ``reach_cells`` of the centre) is UNKNOWN
 or off the grid.
 
-Conventions: the grid is north-up (:mod:`scenes.grid`): an offset of ``di`` rows and
+Conventions: the grid is north-up (:mod:`landsight.scenes.grid`): an offset of ``di`` rows and
 ``dj`` columns is ``(x, y) = (dj, -di) * cell_size_m``. Heights are taken relative to
 the centre cell in float64, so a DEM's absolute elevation costs no digits.
 
@@ -54,8 +55,8 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from hazard.lander import LanderSpec
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.lander import LanderSpec
 
 #: Tolerance (m) of "a pad at or below the resting plane".
 PLANE_TOLERANCE_M = 1e-9

@@ -5,7 +5,7 @@ section II-B; METHOD.md section 3): range data become an elevation map on a grid
 whose cells then get a plane fit for slope and roughness. Plain numpy - no Mitsuba - so
 that real sensor point clouds go through exactly the same code as simulated ones.
 
-* Each point falls in the cell containing it (:meth:`scenes.grid.GeoGrid.rc_of`);
+* Each point falls in the cell containing it (:meth:`landsight.scenes.grid.GeoGrid.rc_of`);
   points outside the grid are ignored.
 * Per cell the mean, min or max of its points' ``z`` is the elevation.
 * Cells without a point are UNKNOWN (a boolean mask; the elevation there is 0 and
@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.maps import UnknownMasked
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.hazard.maps import UnknownMasked
+from landsight.scenes.grid import GeoGrid
 
 REDUCERS = ("mean", "min", "max")
 
@@ -262,10 +262,10 @@ def elevation_from_scan(scan, cell_size_m: float | None = None, grid: GeoGrid | 
 def write_geotiff(path: str | os.PathLike, emap: ElevationMap, crs=None) -> Path:
     """Write the elevation as a float32 GeoTIFF with UNKNOWN cells as nodata (NaN).
 
-    Through :func:`scenes.dem.save_geotiff` (atomic write; ``crs`` as there, None for a
+    Through :func:`landsight.scenes.dem.save_geotiff` (atomic write; ``crs`` as there, None for a
     local frame).
     """
-    from scenes.dem import save_geotiff
+    from landsight.scenes.dem import save_geotiff
 
     return save_geotiff(path, emap.elevation_m, emap.grid, nodata_mask=emap.unknown, crs=crs)
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 #: Project default (not the paper's): smallest valid share of a window's pixels.
 DEFAULT_MIN_VALID_FRACTION = 0.25

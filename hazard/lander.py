@@ -24,7 +24,7 @@ clearance and a tilt limit. :class:`LanderSpec` holds both readings in one place
     safe for every one of ``yaw_samples`` headings spread evenly over the layout's
     rotational period (90 deg for four evenly spaced pads).
 
-The contact evaluation itself is :mod:`hazard.contact`. A spec of only the three
+The contact evaluation itself is :mod:`landsight.hazard.contact`. A spec of only the three
 classic numbers (footprint, slope limit, obstacle limit) keeps working: it is a
 plate of that diameter with four pads of ``DEFAULT_PAD_FRACTION`` of it.
 
@@ -39,7 +39,7 @@ import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 #: Folder of the shipped lander presets.
 LANDERS_DIR = Path(__file__).resolve().parent / "landers"

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from scenes.grid import GeoGrid
-from scenes.png import write_png
+from landsight.core.errors import InputError
+from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.core.png import write_png
+from landsight.scenes.grid import GeoGrid
 
 HAZARD_MIN = 0.0
 HAZARD_MAX = 255.0
@@ -87,7 +87,7 @@ class HazardMap(UnknownMasked):
     def write(self, path: str | Path, value_channel: str = "T",
               compression: str = DEFAULT_COMPRESSION) -> Path:
         """Write ``value_channel``, ``unknown`` and the layers; grid and metadata in the
-        header; ``compression`` one of :data:`scenes.exr.COMPRESSIONS`."""
+        header; ``compression`` one of :data:`landsight.core.exr.COMPRESSIONS`."""
         ch = {value_channel: self.value, "unknown": self.unknown.astype(np.float32)}
         for k, layer in self.layers.items():
             ch[k] = np.asarray(layer, dtype=np.float32)

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 from scipy.special import ndtri
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 #: Probability that pure noise reads as roughness somewhere in one window.
 NOISE_EXCEEDANCE = 0.01

@@ -3,7 +3,7 @@
 ``table1`` is Howard & Seraji 2004 Table I (slope x roughness, lidar and radar),
 ``camera`` the camera rules of section II-C. Their input sets are written in units
 of lander or image parameters (``scale`` keys), resolved here from a
-:class:`hazard.lander.LanderSpec` and, for the camera, an intensity scale.
+:class:`landsight.hazard.lander.LanderSpec` and, for the camera, an intensity scale.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from hazard.fuzzy.rules import RuleBase
-from hazard.lander import LanderSpec
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.rules import RuleBase
+from landsight.hazard.lander import LanderSpec
 
 #: Folder of the shipped rule-base files.
 RULES_DIR = Path(__file__).resolve().parent / "rules"
@@ -46,7 +46,7 @@ def load_rule_base(name_or_path: str | Path = "table1", lander: LanderSpec | Non
     ----------
     name_or_path : str or Path
         ``"table1"``, ``"camera"`` or a path to a TOML file (format in
-        :mod:`hazard.fuzzy.rules`).
+        :mod:`landsight.hazard.fuzzy.rules`).
     lander : LanderSpec, optional
         Resolves ``scale = "slope_limit_deg"``/``"obstacle_limit_m"``/``"footprint_m"``;
         default ``LanderSpec()``.

@@ -15,15 +15,15 @@ SAFE        170, 255, 255   255
 =========== =============== ====
 
 Fusion (paper eq. 5) fuzzifies each sensor's hazard value against these same sets
-and uses their peaks and areas, see :func:`hazard.fuzzy.peak_area_average`.
+and uses their peaks and areas, see :func:`landsight.hazard.fuzzy.peak_area_average`.
 """
 
 from __future__ import annotations
 
 from types import MappingProxyType
 
-from hazard.fuzzy.membership import Triangle
-from hazard.fuzzy.variables import FuzzyVariable
+from landsight.hazard.fuzzy.membership import Triangle
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 #: The hazard range (gray levels).
 HAZARD_RANGE = (0.0, 255.0)

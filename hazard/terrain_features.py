@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 ROUGHNESS_METHODS = ("max", "rms", "max_exact")
 #: Project default (not the paper's): smallest valid share of a window's cells.

@@ -1,11 +1,11 @@
 """T-hazard maps of one sensor (Howard & Seraji 2004, sections II-B and II-C).
 
 * :func:`active_sensor_hazard` - lidar/radar: elevation map -> local plane fit
-  (:mod:`hazard.terrain_features`) -> slope and roughness -> Table I rule base.
+  (:mod:`landsight.hazard.terrain_features`) -> slope and roughness -> Table I rule base.
 * :func:`camera_hazard` - camera: image -> intensity standard deviation V (eq. 1,
-  :mod:`hazard.image_roughness`) -> camera rule base.
+  :mod:`landsight.hazard.image_roughness`) -> camera rule base.
 
-Each returns a :class:`hazard.maps.HazardMap` (0..255, 255 safe) with the UNKNOWN
+Each returns a :class:`landsight.hazard.maps.HazardMap` (0..255, 255 safe) with the UNKNOWN
 mask (input UNKNOWN, windows with too few valid cells, or no rule fired), the
 inputs as layers, and every rule's firing strength as a layer ``rule:<name>``.
 """
@@ -16,15 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.fuzzy.rules import DEFAULT_CHUNK_CELLS, RuleBase
-from hazard.image_roughness import intensity_std
-from hazard.lander import LanderSpec
-from hazard.maps import HazardMap
-from hazard.rulebases import load_rule_base
-from hazard.terrain_features import terrain_features, window_cells
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.stats import percentile
+from landsight.core.errors import InputError
+from landsight.core.stats import percentile
+from landsight.hazard.fuzzy.rules import DEFAULT_CHUNK_CELLS, RuleBase
+from landsight.hazard.image_roughness import intensity_std
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.maps import HazardMap
+from landsight.hazard.rulebases import load_rule_base
+from landsight.hazard.terrain_features import terrain_features, window_cells
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import Terrain
 
 #: Project default: the camera's intensity scale is this percentile of the valid pixels
 #: (a robust white level), so the camera sets read V as a fraction of scene brightness.
@@ -81,7 +82,7 @@ def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, gr
     window_m : float, optional
         Plane-fit window (m); default the lander footprint (project default).
     roughness : {"max", "rms", "max_exact"}
-        See :func:`hazard.terrain_features.terrain_features`.
+        See :func:`landsight.hazard.terrain_features.terrain_features`.
     sensor : str
         Recorded in the map (``"lidar"``, ``"radar"``...).
     keep_strengths : bool
@@ -89,7 +90,7 @@ def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, gr
     noise_m : float or ndarray (rows, cols), optional
         The map's elevation noise sigma per cell (m), when the sensor knows it: the
         roughness is then the part of the residual the noise does not explain
-        (:mod:`hazard.noise_roughness`; ``roughness="max"`` only). None: as measured.
+        (:mod:`landsight.hazard.noise_roughness`; ``roughness="max"`` only). None: as measured.
 
     Returns
     -------
@@ -108,7 +109,7 @@ def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, gr
     meta = {"rule_base": rb.name, "lander": lander.to_dict(), "window_cells": f.window_cells,
             "window_m": f.window_cells * grid.cell_size_m, "roughness": roughness}
     if noise_m is not None:
-        from hazard.noise_roughness import NOISE_EXCEEDANCE, roughness_beyond_noise
+        from landsight.hazard.noise_roughness import NOISE_EXCEEDANCE, roughness_beyond_noise
 
         if roughness != "max":
             raise InputError("roughness", "the noise allowance needs the largest residual "
@@ -123,10 +124,30 @@ def active_sensor_hazard(elevation_m: np.ndarray, unknown: np.ndarray | None, gr
     return _hazard_map(inf, grid, sensor, layers, meta)
 
 
+def hazard_map(terrain: Terrain, lander: LanderSpec | None = None,
+               rule_base: RuleBase | str | Path | None = None) -> HazardMap:
+    """T-hazard map of a DEM as a perfect range sensor would see it (paper II-B, Table I).
+
+    The facade's short path (``landsight.hazard_map``): :func:`active_sensor_hazard` on
+    the terrain's own elevation, nodata as UNKNOWN, with the lander's footprint window.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        A DEM (:func:`landsight.scenes.dem.load_dem`) or a procedural terrain.
+    lander : LanderSpec, optional
+        Tolerances and footprint (default ``LanderSpec()``).
+    rule_base : RuleBase, name or path, optional
+        Default the shipped ``table1``.
+    """
+    return active_sensor_hazard(terrain.elevation_m, terrain.nodata_mask, terrain.grid,
+                                lander=lander, rule_base=rule_base, sensor="dem")
+
+
 def default_intensity_scale(intensity: np.ndarray, unknown: np.ndarray | None = None) -> float:
     """Robust white level: the :data:`INTENSITY_SCALE_PERCENTILE` of the valid pixels."""
     raw = np.asarray(intensity)
-    # integer images (a camera's DN) keep their type: scenes.stats.percentile reads their
+    # integer images (a camera's DN) keep their type: core.stats.percentile reads their
     # order statistics off a histogram
     valid = (np.ones(raw.shape, bool) if raw.dtype.kind in "iu"
              else np.isfinite(raw.astype(np.float64, copy=False)))

@@ -5,7 +5,7 @@ truth comes from the terrain itself at full resolution, with every cell taken as
 lander's centre. Two models (``model``, study key ``truth``):
 
 ``"contact"`` (default)
-    Lander-contact safety (:mod:`hazard.contact`): the lander stands on its footpads,
+    Lander-contact safety (:mod:`landsight.hazard.contact`): the lander stands on its footpads,
     tilts by the plane through the pads that carry it, and fails where tilt exceeds
     its limit or terrain under the base plate rises above the belly clearance, for
     every sampled heading. The terrain is the DEM with each rock of the terrain's rock
@@ -13,7 +13,7 @@ lander's centre. Two models (``model``, study key ``truth``):
     rock at cell centres and misses its top. Layers ``tilt_deg``, ``protrusion_m``.
 ``"plane-fit"``
     The earlier reading of section III, kept for comparison: the least-squares plane
-    over the square footprint window (:mod:`hazard.terrain_features`) gives
+    over the square footprint window (:mod:`landsight.hazard.terrain_features`) gives
     ``slope_deg``; ``obstacle_m`` is the larger of the tallest rock of the rock table
     whose disc meets the footprint square and the DEM's largest residual about the
     plane. Layers ``slope_deg``, ``obstacle_m``, ``rock_height_m``, ``relief_m``.
@@ -29,15 +29,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hazard.contact import lander_contact
-from hazard.fuzzy.rules import RuleBase
-from hazard.lander import LanderSpec
-from hazard.maps import HazardMap
-from hazard.rulebases import load_rule_base
-from hazard.terrain_features import terrain_features, window_cells
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.terrain import ROCK_LABEL_BASE, Terrain
+from landsight.core.errors import InputError
+from landsight.hazard.contact import lander_contact
+from landsight.hazard.fuzzy.rules import RuleBase
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.maps import HazardMap
+from landsight.hazard.rulebases import load_rule_base
+from landsight.hazard.terrain_features import terrain_features, window_cells
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import ROCK_LABEL_BASE, Terrain
 
 #: Ground-truth models (study key ``truth``); the first is the default.
 TRUTH_MODELS = ("contact", "plane-fit")
@@ -84,7 +84,7 @@ class TruthMaps:
 def surface_with_rock_peaks(terrain: Terrain) -> np.ndarray:
     """The DEM with each rock's true peak in the cell that holds the rock's centre (m).
 
-    :func:`scenes.rocks.add_rocks` drapes a rock over the cells whose centres it covers,
+    :func:`landsight.scenes.rocks.add_rocks` drapes a rock over the cells whose centres it covers,
     so the cell holding the rock's centre has ``ground + h sqrt(1 - (d / R)^2)`` at its
     own centre, not the peak ``ground + h`` (and a rock narrower than a cell may cover
     no cell centre at all). Where that cell's label is this rock or plain ground, its
@@ -174,7 +174,7 @@ def ground_truth(terrain: Terrain, lander: LanderSpec | None = None,
     model : {"contact", "plane-fit"}
         Truth model (module docstring).
     relief : {"max", "max_exact"}
-        ``plane-fit`` only: DEM relief method (see :mod:`hazard.terrain_features`).
+        ``plane-fit`` only: DEM relief method (see :mod:`landsight.hazard.terrain_features`).
 
     Returns
     -------

@@ -1,5 +1,5 @@
 """Everything Mitsuba: backend choice, terrain mesh and scene, reflectance, camera, lidar, radar.
 
 Only this package imports ``mitsuba``/``drjit``; the variant is chosen once, in
-:mod:`renderers.backend`.
+:mod:`landsight.renderers.backend`.
 """

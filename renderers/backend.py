@@ -218,7 +218,7 @@ def set_thread_count(threads: int) -> None:
     """drjit worker threads (>= 1)."""
     import drjit as dr
 
-    from scenes.errors import InputError
+    from landsight.core.errors import InputError
 
     if int(threads) < 1:
         raise InputError("--threads", f"must be >= 1, got {threads}")

@@ -7,7 +7,7 @@ physically based frame:
 * Intrinsics (:class:`CameraModel`): square pixels, full field of view
   ``fov_x = width * ifov`` (default 1.25 mrad/pixel and 1024 x 1024 pixels, i.e.
   73.3 deg - defaults of this project, not the paper's), pinhole projection.
-* Pose (:class:`scenes.pose.Pose`): image row 0 is the sensor "up" direction, columns
+* Pose (:class:`landsight.scenes.pose.Pose`): image row 0 is the sensor "up" direction, columns
   run toward sensor "right"; nadir with north up by default.
 * Pixel centre ``(row, col)`` looks along
   ``right * tan_r + up * tan_u + boresight`` with
@@ -20,13 +20,13 @@ physically based frame:
 * Ground truth: one ray per pixel centre through :meth:`TerrainScene.ray_intersect`
   (robust intersections, not Mitsuba AOVs - the AOV ``depth`` is not the range), and a
   shadow ray from each hit point toward the sun (:meth:`TerrainScene.ray_test`); with a
-  disc sun also the share of the disc each hit point sees (:mod:`renderers.sun_disc`).
-* Sensor chain (:func:`sensor_dn`): band radiance -> PSF (:mod:`renderers.optics`) ->
-  exposure, fixed or auto (:mod:`renderers.exposure`) -> jitter blur over that exposure
-  -> expected signal -> detector noise (:mod:`renderers.noise`) -> ADC. Auto-exposure
+  disc sun also the share of the disc each hit point sees (:mod:`landsight.renderers.sun_disc`).
+* Sensor chain (:func:`sensor_dn`): band radiance -> PSF (:mod:`landsight.renderers.optics`) ->
+  exposure, fixed or auto (:mod:`landsight.renderers.exposure`) -> jitter blur over that exposure
+  -> expected signal -> detector noise (:mod:`landsight.renderers.noise`) -> ADC. Auto-exposure
   meters the PSF-blurred image before the jitter blur (the jitter length depends on the
   exposure; blur barely moves a high percentile). Without noise, optics and auto-exposure
-  the DN are exactly :func:`renderers.sensor_model.radiance_to_dn` of the radiance.
+  the DN are exactly :func:`landsight.renderers.sensor_model.radiance_to_dn` of the radiance.
 
 Determinism: the same scene, spp and seed give the same pixels. With one drjit thread
 renders are bit-identical across runs and processes; with two or more threads about
@@ -41,15 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderers.backend import current_variant, is_jit_variant, mitsuba
-from renderers.exposure import ExposureControl, exposed_sensor
-from renderers.frame import NO_LABEL, CameraFrame
-from renderers.noise import NoiseModel, noisy_dn
-from renderers.optics import Optics, apply_jitter, apply_psf
-from renderers.scene import TerrainScene
-from renderers.sensor_model import SensorModel, band_radiance, expected_signal_dn
-from scenes.errors import InputError, require_range
-from scenes.pose import Pose
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.backend import current_variant, is_jit_variant, mitsuba
+from landsight.renderers.exposure import ExposureControl, exposed_sensor
+from landsight.renderers.frame import NO_LABEL, CameraFrame
+from landsight.renderers.noise import NoiseModel, noisy_dn
+from landsight.renderers.optics import Optics, apply_jitter, apply_psf
+from landsight.renderers.scene import TerrainScene
+from landsight.renderers.sensor_model import SensorModel, band_radiance, expected_signal_dn
+from landsight.scenes.pose import Pose
 
 #: Default instantaneous field of view, mrad per pixel (project default).
 DEFAULT_IFOV_MRAD = 1.25
@@ -291,7 +291,7 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
         ``position_m`` in the scene frame (world = + ``tscene.frame.offset``); NaN in
         the float channels and ``-1`` labels where the pixel ray missed the terrain.
         With a disc sun (``Sun.disc``) ``shadow_fraction`` is the share of the disc each
-        hit point sees (:func:`renderers.sun_disc.visible_fraction`), else None.
+        hit point sees (:func:`landsight.renderers.sun_disc.visible_fraction`), else None.
     """
     if method not in ("auto", "jit", "numpy"):
         raise InputError("method", f"must be auto, jit or numpy, got {method!r}")
@@ -320,7 +320,7 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     shadow &= hit
     fraction = None
     if tscene.sun is not None and tscene.sun.disc:
-        from renderers.sun_disc import visible_fraction
+        from landsight.renderers.sun_disc import visible_fraction
 
         fraction = visible_fraction(tscene, p_scene, n, hit).reshape(h, w)
     return GroundTruth(range_m=rng.reshape(h, w), position_m=p_scene.reshape(h, w, 3),
@@ -458,7 +458,7 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
     Parameters
     ----------
     tscene : TerrainScene
-        Built with a sun (:func:`renderers.scene.build_scene`); a disc sun adds the
+        Built with a sun (:func:`landsight.renderers.scene.build_scene`); a disc sun adds the
         ``shadow_fraction`` channel.
     camera : CameraModel
     pose : Pose

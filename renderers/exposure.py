@@ -13,7 +13,7 @@ with ``L_p`` the ``percentile`` of the band radiance over the valid (terrain) pi
 ``t`` clipped to ``[min_exposure_s, max_exposure_s]``. A frame without any lit pixel
 (``L_p = 0``) gets ``max_exposure_s``. Defaults (99th percentile at 80 % of the range,
 10 us to 1 s) are this project's choice. The exposure used is recorded in the frame
-metadata (``exposure_s``, :func:`renderers.camera.render_frame`).
+metadata (``exposure_s``, :func:`landsight.renderers.camera.render_frame`).
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from renderers.sensor_model import SensorModel
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.sensor_model import SensorModel
 
 EXPOSURE_MODES = ("fixed", "auto")
 

@@ -1,6 +1,6 @@
 """The camera frame: radiance, the sensor image in DN and per-pixel ground truth, as EXR.
 
-One frame is one EXR file (written through :func:`scenes.exr.write_exr`) with the
+One frame is one EXR file (written through :func:`landsight.core.exr.write_exr`) with the
 channels, in this order:
 
 ==================  =========  ==========================================================
@@ -14,13 +14,13 @@ channel             type       meaning
 ``N.X/N.Y/N.Z``     float32    geometric surface normal, unit, world axes
 ``incidence_deg``   float32    angle between normal and the direction to the sun, degrees
 ``shadow``          float32    1 where the hit point cannot see the sun, else 0
-``label``           uint32     terrain label of the hit cell (:mod:`scenes.terrain`);
+``label``           uint32     terrain label of the hit cell (:mod:`landsight.scenes.terrain`);
                                :data:`NO_LABEL_EXR` (= 2**32 - 1, i.e. -1 as uint32)
                                where the ray missed or hit a nodata cell
 ``valid``           float32    1 where the pixel ray hit the terrain
 ``shadow_fraction`` float32    only with a disc sun (``Sun.disc``): share of the solar
                                disc visible from the hit point, 0 (umbra) to 1 (fully
-                               lit), :mod:`renderers.sun_disc`; NaN where not valid
+                               lit), :mod:`landsight.renderers.sun_disc`; NaN where not valid
 ==================  =========  ==========================================================
 
 Where ``valid`` is 0 the geometric channels are NaN and ``shadow`` is 0. With a disc sun
@@ -39,9 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
-from renderers.mesh import MeshFrame
-from scenes.errors import InputError
-from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.core.errors import InputError
+from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.renderers.mesh import MeshFrame
 
 #: The channel names of a camera frame EXR, in order.
 CHANNELS = ("R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z",
@@ -66,7 +66,7 @@ class CameraFrame:
     radiance : ndarray, shape (H, W, 3), float32
         Linear RGB radiance, W m^-2 sr^-1.
     dn : ndarray, shape (H, W), uint16 or uint32
-        Sensor image, ADC counts (:mod:`renderers.sensor_model`).
+        Sensor image, ADC counts (:mod:`landsight.renderers.sensor_model`).
     range_m : ndarray, shape (H, W), float32
         Distance from the camera centre to the hit point, metres (NaN where not valid).
     position_m : ndarray, shape (H, W, 3), float32
@@ -78,7 +78,7 @@ class CameraFrame:
     shadow : ndarray of bool, shape (H, W)
         True where the hit point cannot see the sun (cast or attached shadow).
     label : ndarray of int32, shape (H, W)
-        Terrain label of the cell hit (:mod:`scenes.terrain`), ``-1`` where none.
+        Terrain label of the cell hit (:mod:`landsight.scenes.terrain`), ``-1`` where none.
     valid : ndarray of bool, shape (H, W)
         True where the pixel's centre ray hit the terrain.
     scene_frame : MeshFrame
@@ -191,7 +191,7 @@ def write_frame(frame: CameraFrame, path: str | os.PathLike,
                 compression: str = DEFAULT_COMPRESSION) -> Path:
     """Write ``frame`` to one EXR file (atomic); its folder must exist.
 
-    ``compression``: one of :data:`scenes.exr.COMPRESSIONS`.
+    ``compression``: one of :data:`landsight.core.exr.COMPRESSIONS`.
     """
     meta = dict(frame.metadata)
     meta["scene_frame"] = frame.scene_frame.to_dict()
@@ -238,7 +238,7 @@ def preview_8bit(frame: CameraFrame, percentile: float = 99.5) -> np.ndarray:
     The ``percentile`` of the valid pixels' DN maps to 255 (a display choice), so
     dark low-sun frames stay visible; an all-dark frame stays black.
     """
-    from scenes.stats import percentile as percentile_of
+    from landsight.core.stats import percentile as percentile_of
 
     dn = frame.dn
     valid = frame.valid
@@ -251,6 +251,6 @@ def preview_8bit(frame: CameraFrame, percentile: float = 99.5) -> np.ndarray:
 
 def write_preview_png(frame: CameraFrame, path: str | os.PathLike) -> Path:
     """Write :func:`preview_8bit` of ``frame`` as a grayscale PNG (atomically)."""
-    from scenes.png import write_png
+    from landsight.core.png import write_png
 
     return write_png(path, preview_8bit(frame))

@@ -2,7 +2,7 @@
 
 Implements the paper's lidar (Howard & Seraji 2004, section II-B; METHOD.md section 3
 and Table II of section 6: 0.5 m - 1.5 km range, 1 mrad beams, 128 x 128 image) as a
-ray-cast model on the Mitsuba terrain scene (casting in :mod:`renderers.rays`).
+ray-cast model on the Mitsuba terrain scene (casting in :mod:`landsight.renderers.rays`).
 
 Modelling choices of this project (defaults, not the paper's values, all configurable):
 
@@ -26,10 +26,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from renderers.rays import check_beam_model, check_seed, model_tangents, subray_pattern
-from renderers.scan import RangeScan, scan_frame
-from scenes.errors import InputError, require_range
-from scenes.pose import Mount, Pose
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.rays import check_beam_model, check_seed, model_tangents, subray_pattern
+from landsight.renderers.scan import RangeScan, scan_frame
+from landsight.scenes.pose import Mount, Pose
 
 #: Lidar return modes: nearest, farthest, strongest sub-ray, power-weighted footprint mean.
 RETURN_MODES = ("first", "last", "strongest", "mean")
@@ -114,7 +114,7 @@ def scan_lidar(ts, pose: Pose, model: LidarModel | None = None, *, seed: int = 0
     Parameters
     ----------
     ts : renderers.scene.TerrainScene
-        Built with :func:`renderers.scene.build_scene` (no sun needed).
+        Built with :func:`landsight.renderers.scene.build_scene` (no sun needed).
     pose : Pose
         Sensor pose; the spacecraft pose when ``mount`` is given.
     model : LidarModel, optional

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.terrain import Terrain
+from landsight.scenes.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,8 @@ def mesh_arrays(terrain: Terrain, frame: MeshFrame | None = None) -> tuple[np.nd
 
 def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
                  name: str = "terrain", vertex_albedo: np.ndarray | None = None):
-    """A ``mitsuba.Mesh`` of the terrain (variant must be set; see :mod:`renderers.backend`).
+    """A ``mitsuba.Mesh`` of the terrain (variant must be set; see
+    :mod:`landsight.renderers.backend`).
 
     Parameters
     ----------
@@ -97,10 +98,10 @@ def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
     name : str
     vertex_albedo : ndarray, shape (rows, cols), optional
         Per-cell albedo in [0, 1], attached as the RGB vertex attribute
-        :data:`renderers.reflectance.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
+        :data:`landsight.renderers.reflectance.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
     """
-    from renderers.backend import mitsuba
-    from renderers.reflectance import ALBEDO_ATTRIBUTE
+    from landsight.renderers.backend import mitsuba
+    from landsight.renderers.reflectance import ALBEDO_ATTRIBUTE
 
     mi = mitsuba()
     verts, faces = mesh_arrays(terrain, frame)

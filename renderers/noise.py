@@ -2,10 +2,10 @@
 
 Howard & Seraji (2004, section II-C) read terrain roughness from the local standard
 deviation of image intensity (METHOD.md eq. 1), so detector noise is read as roughness:
-this module adds it to the noise-free signal of :mod:`renderers.sensor_model`.
+this module adds it to the noise-free signal of :mod:`landsight.renderers.sensor_model`.
 
 Per pixel, with the expected signal ``S`` in DN above the black level
-(``gain_dn * exposure_s * L``, :func:`renderers.sensor_model.expected_signal_dn`) and the
+(``gain_dn * exposure_s * L``, :func:`landsight.renderers.sensor_model.expected_signal_dn`) and the
 conversion gain ``K`` (electrons per DN):
 
 1. photo-electrons ``n_p = K S (1 + PRNU)``; dark electrons ``n_d = (D + DSNU) t``, with
@@ -16,7 +16,7 @@ conversion gain ``K`` (electrons per DN):
    never spilled into neighbours;
 4. read noise: ``+ Normal(0, read_noise_e)`` electrons;
 5. ADC: ``DN = round(n / K + offset_dn)`` clipped to ``[0, clip_dn]``
-   (:func:`renderers.sensor_model.digitize`, which also quantises).
+   (:func:`landsight.renderers.sensor_model.digitize`, which also quantises).
 
 So a flat frame's temporal variance follows the photon-transfer curve
 ``var_DN = S / K + (read_noise_e / K)^2 (+ 1/12 of quantisation)``, tested to 5 %.
@@ -34,8 +34,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from renderers.sensor_model import SensorModel, digitize
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.sensor_model import SensorModel, digitize
 
 #: Stream numbers of the random generators (temporal noise, fixed pattern).
 _TEMPORAL, _FIXED = 0x5E4D, 0xF1ED
@@ -118,7 +118,7 @@ def electrons(signal_dn: np.ndarray, sensor: SensorModel, noise: NoiseModel,
     ----------
     signal_dn : ndarray, shape (H, W)
         Expected signal in DN **including** the black level ``sensor.offset_dn``
-        (:func:`renderers.sensor_model.expected_signal_dn`).
+        (:func:`landsight.renderers.sensor_model.expected_signal_dn`).
     sensor : SensorModel
         Exposure time (dark current) and black level.
     noise : NoiseModel

@@ -3,7 +3,7 @@
 The camera roughness of Howard & Seraji (2004, eq. 1) is a local standard deviation, so
 anything that smooths the image (the lens PSF, line-of-sight motion during the exposure -
 the paper's spacecraft vibration) lowers it. Both act on the band radiance before the
-detector (:mod:`renderers.noise`):
+detector (:mod:`landsight.renderers.noise`):
 
 * PSF: Gaussian (``sigma_px``) or Airy, ``I(r) = [2 J1(x) / x]^2`` with
   ``x = 3.8317 r / r0`` and ``r0`` the radius of the first dark ring in pixels
@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 PSF_KINDS = ("none", "gaussian", "airy")
 #: First zero of the Bessel function J1.

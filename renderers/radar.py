@@ -3,7 +3,7 @@
 Implements the paper's radar (Howard & Seraji 2004, section II-B; METHOD.md section 3
 and Table II of section 6: 100 m - 10 km range, 8 x 8 beams, coarse 4.4 deg beams that
 see large-scale slope only) as a ray-cast model on the Mitsuba terrain scene (casting in
-:mod:`renderers.rays`).
+:mod:`landsight.renderers.rays`).
 
 Modelling choices of this project (defaults, not the paper's values, all configurable):
 
@@ -26,10 +26,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from renderers.rays import check_beam_model, check_seed, model_tangents, subray_pattern
-from renderers.scan import RangeScan, scan_frame
-from scenes.errors import InputError, require_range
-from scenes.pose import Mount, Pose
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.rays import check_beam_model, check_seed, model_tangents, subray_pattern
+from landsight.renderers.scan import RangeScan, scan_frame
+from landsight.scenes.pose import Mount, Pose
 
 #: Radar range estimators.
 RANGE_MODES = ("leading_edge", "centroid")

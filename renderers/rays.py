@@ -1,4 +1,5 @@
-"""Beam casting on a :class:`~renderers.scene.TerrainScene`: the shared core of lidar and radar.
+"""Beam casting on a :class:`landsight.renderers.scene.TerrainScene`: the shared core of lidar and
+radar.
 
 An active sensor (METHOD.md section 3, the paper's lidar and radar of section II-B and
 Table II) is modelled as a set of **beams**, each a bundle of ``K`` **sub-rays** spread
@@ -19,7 +20,7 @@ scans stay bit-reproducible. :func:`measure_beams` then runs the range measureme
 from per-beam PCG32 streams, quantisation, range gate, points) as a second, per-beam
 kernel. Pose and model values enter the kernels as opaque parameters, so new frames reuse
 the compiled kernels. In scalar variants the same model runs in numpy over
-:meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but slow,
+:meth:`landsight.renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but slow,
 meant for small scans).
 
 Cost (``benchmarks/bench_sensors.py``, 2 cores): the ray kernel of a 256 x 256 x 16
@@ -42,7 +43,7 @@ strongest (largest ``P_s``) or power-weighted mean of its returning sub-rays, or
 radar's leading edge - the nearest sub-ray whose power is at least a threshold times
 the beam's peak sub-ray power.
 
-Directions follow :mod:`scenes.pose`: beam ``(row, col)`` of a pattern has tangent
+Directions follow :mod:`landsight.scenes.pose`: beam ``(row, col)`` of a pattern has tangent
 offsets ``(tan_right, tan_up)`` from the boresight; row 0 is the image top.
 """
 
@@ -52,9 +53,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderers.backend import is_jit_variant, mitsuba
-from scenes.errors import InputError, require_range
-from scenes.pose import Attitude, Pose
+from landsight.core.errors import InputError, require_range
+from landsight.renderers.backend import is_jit_variant, mitsuba
+from landsight.scenes.pose import Attitude, Pose
 
 #: Beam reductions understood by :func:`cast_beams`.
 REDUCTIONS = ("first", "last", "strongest", "mean", "leading_edge")
@@ -77,7 +78,7 @@ def flash_tangents(rows: int, cols: int, fov_x_deg: float,
     Returns
     -------
     tan_right, tan_up : ndarray, shape (rows, cols), float64
-        Tangent offsets from the boresight (see :meth:`scenes.pose.Pose.directions`);
+        Tangent offsets from the boresight (see :meth:`landsight.scenes.pose.Pose.directions`);
         row 0 is the top of the image (largest ``tan_up``).
     """
     ax = (np.arange(cols) + 0.5 - 0.5 * cols) * np.radians(fov_x_deg) / cols
@@ -260,7 +261,7 @@ class BeamReturns:
     directions: np.ndarray
 
 
-_FACE_NORMALS_KEY = "renderers.rays.face_normals"
+_FACE_NORMALS_KEY = "landsight.renderers.rays.face_normals"
 
 
 def face_normals(ts):
@@ -305,7 +306,7 @@ def face_normals(ts):
     return normals
 
 
-_SUBRAYS_KEY = "renderers.rays.sensor_subrays"
+_SUBRAYS_KEY = "landsight.renderers.rays.sensor_subrays"
 #: Sub-ray patterns kept per scene by :func:`sensor_subray_directions` (12 bytes a ray).
 _SUBRAY_PATTERNS_KEPT = 4
 
@@ -395,7 +396,7 @@ def cast_beams(ts, pose: Pose, tan_right: np.ndarray, tan_up: np.ndarray,
     sub-ray directions, traces them, fetches each hit's normal (:func:`face_normals`),
     and computes incidence, range window, albedo and power; ``drjit.block_reduce``
     reduces each beam. In scalar variants the same model runs in numpy over
-    :meth:`renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but
+    :meth:`landsight.renderers.scene.TerrainScene.ray_intersect` (a per-ray loop: correct but
     slow, for small scans).
 
     Parameters

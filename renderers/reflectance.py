@@ -1,14 +1,14 @@
 """Surface reflectance models, chosen by name: the registry of Mitsuba BSDFs.
 
-:class:`scenes.surface.Surface` names its model (``reflectance``); this module maps the
+:class:`landsight.scenes.surface.Surface` names its model (``reflectance``); this module maps the
 name to a factory that returns the Mitsuba BSDF description. ``"lambert"`` is
 Mitsuba's ``diffuse``; the regolith models (``"lommel-seeliger"``, ``"lunar-lambert"``,
-``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`renderers.regolith`, registered
+``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`landsight.renderers.regolith`, registered
 at import through :func:`register_reflectance` like any further model would be.
 
 An albedo map (``Surface.albedo_map``, one value per terrain cell) is carried on the
 mesh as the per-vertex attribute :data:`ALBEDO_ATTRIBUTE` (one vertex per cell
-centre, see :mod:`renderers.mesh`) and read by a ``mesh_attribute`` texture, so the
+centre, see :mod:`landsight.renderers.mesh`) and read by a ``mesh_attribute`` texture, so the
 albedo is interpolated barycentrically between cell centres.
 """
 
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from scenes.errors import InputError
-from scenes.surface import Surface
+from landsight.core.errors import InputError
+from landsight.scenes.surface import Surface
 
 #: Name of the per-vertex RGB albedo attribute on the terrain mesh.
 ALBEDO_ATTRIBUTE = "vertex_albedo"
@@ -68,6 +68,6 @@ def bsdf_dict(surface: Surface) -> dict:
 register_reflectance("lambert", lambert_bsdf)
 
 # the regolith models (imported last: renderers.regolith uses this module's helpers)
-from renderers import regolith as _regolith  # noqa: E402
+from landsight.renderers import regolith as _regolith  # noqa: E402
 
 _regolith.register_all()

@@ -3,7 +3,7 @@
 The camera of Howard & Seraji (2004, section II-C) reads terrain roughness from image
 intensity, so how the ground scatters light at low sun sets what the camera T-hazard
 map sees. Lambert (Mitsuba ``diffuse``) is the skeleton's default; this module adds the
-three planetary photometric models, registered by name in :mod:`renderers.reflectance`
+three planetary photometric models, registered by name in :mod:`landsight.renderers.reflectance`
 (``Surface.reflectance`` = ``"lommel-seeliger"``, ``"lunar-lambert"``, ``"hapke"``).
 
 Notation: ``mu0 = cos i`` (i: incidence, angle normal - direction to the sun),
@@ -62,8 +62,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
-from scenes.surface import Surface
+from landsight.core.errors import InputError, require_range
+from landsight.scenes.surface import Surface
 
 #: Probability of drawing a uniform-hemisphere direction in the sampling mixture.
 UNIFORM_FRACTION = 0.5
@@ -208,7 +208,7 @@ def make_surface(reflectance: str = "lambert", albedo: float | None = None,
     Parameters
     ----------
     reflectance : str
-        Model name (:data:`scenes.surface.REFLECTANCE_MODELS`).
+        Model name (:data:`landsight.scenes.surface.REFLECTANCE_MODELS`).
     albedo : float, optional
         Overrides the preset's albedo (default: the preset's, else 0.25).
     params : dict, optional
@@ -465,7 +465,7 @@ def ensure_registered() -> str:
     """Register the regolith plugins for the current Mitsuba variant (idempotent)."""
     import drjit as dr
 
-    from renderers.backend import current_variant, mitsuba
+    from landsight.renderers.backend import current_variant, mitsuba
 
     mi = mitsuba()
     variant = current_variant()
@@ -479,7 +479,7 @@ def ensure_registered() -> str:
 
 
 def _common(surface: Surface, model: str) -> dict:
-    from renderers.reflectance import albedo_texture
+    from landsight.renderers.reflectance import albedo_texture
 
     ensure_registered()
     return {"type": PLUGIN_NAMES[model], "model": model, "albedo": albedo_texture(surface)}
@@ -507,8 +507,8 @@ def hapke_bsdf(surface: Surface) -> dict:
 
 
 def register_all() -> None:
-    """Put the three models into the registry of :mod:`renderers.reflectance`."""
-    from renderers.reflectance import register_reflectance
+    """Put the three models into the registry of :mod:`landsight.renderers.reflectance`."""
+    from landsight.renderers.reflectance import register_reflectance
 
     register_reflectance("lommel-seeliger", lommel_seeliger_bsdf)
     register_reflectance("lunar-lambert", lunar_lambert_bsdf)

@@ -26,7 +26,7 @@ at planetary coordinates; :class:`RangeScan` snaps its points to that representa
 so the file round trip is bit-exact.
 
 :func:`scan_frame` is the shared frame driver of the lidar and radar models (pose with
-mount and jitter, :func:`renderers.rays.cast_beams`, range measurement, product).
+mount and jitter, :func:`landsight.renderers.rays.cast_beams`, range measurement, product).
 """
 
 from __future__ import annotations
@@ -39,10 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-from renderers.rays import flash_tangents
-from scenes.errors import InputError
-from scenes.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from scenes.pose import Pose
+from landsight.core.errors import InputError
+from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.renderers.rays import flash_tangents
+from landsight.scenes.pose import Pose
 
 CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
 
@@ -85,7 +85,7 @@ class RangeScan:
     intensity : ndarray, shape (rows, cols), float32
         Received power, ``sum_s w_s albedo cos(incidence) / range^2`` (relative units).
     tan_right, tan_up : ndarray, shape (rows, cols), float64
-        Beam centres as tangent offsets from the boresight (see :mod:`scenes.pose`).
+        Beam centres as tangent offsets from the boresight (see :mod:`landsight.scenes.pose`).
     pose : Pose
         The sensor pose the frame was taken from (after mounting and attitude jitter).
     sensor : str
@@ -180,7 +180,7 @@ class RangeScan:
 def write_scan(path: str | os.PathLike, scan: RangeScan,
                compression: str = DEFAULT_COMPRESSION) -> Path:
     """Write ``scan`` to an EXR file (channels :data:`CHANNELS`, metadata in the header;
-    ``compression`` one of :data:`scenes.exr.COMPRESSIONS`)."""
+    ``compression`` one of :data:`landsight.core.exr.COMPRESSIONS`)."""
     off = scan.points_offset_m
     ch = {"range": scan.range_m, "valid": scan.valid.astype(np.float32)}
     for name, a, o in zip(("P.X", "P.Y", "P.Z"), (scan.x_m, scan.y_m, scan.z_m), off,
@@ -241,19 +241,19 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
                mount=None, metadata: dict | None = None) -> RangeScan:
     """Take one frame: pose (mount, jitter), beam casting, range measurement, product.
 
-    The shared driver of :func:`renderers.lidar.scan_lidar` and
-    :func:`renderers.radar.scan_radar`; its parameters are theirs, already checked.
+    The shared driver of :func:`landsight.renderers.lidar.scan_lidar` and
+    :func:`landsight.renderers.radar.scan_radar`; its parameters are theirs, already checked.
     ``pose`` is the spacecraft pose when ``mount`` is given, else the sensor pose.
     Random draws, in this order from ``numpy.random.default_rng(seed)``: three attitude
     jitter normals (only when ``jitter_deg > 0``), then the range noise
-    (:func:`renderers.rays.measure_beams`: one integer seeding per-beam PCG32 streams in
+    (:func:`landsight.renderers.rays.measure_beams`: one integer seeding per-beam PCG32 streams in
     JIT variants, one normal per beam in scalar variants).
     When no beam returns, a :class:`RuntimeWarning` says so and the scan is all invalid.
     """
     import warnings
 
-    from renderers.backend import current_variant
-    from renderers.rays import jittered_pose, measure_beams
+    from landsight.renderers.backend import current_variant
+    from landsight.renderers.rays import jittered_pose, measure_beams
 
     rng = np.random.default_rng(seed)
     sensor_pose = mount.sensor_pose(pose) if mount is not None else pose

@@ -1,15 +1,15 @@
 """The Mitsuba scene of a terrain: mesh, sun, optional sky and surface BSDF.
 
-World and scene frames are as in :mod:`scenes.grid` and :mod:`renderers.mesh`
+World and scene frames are as in :mod:`landsight.scenes.grid` and :mod:`landsight.renderers.mesh`
 (scene = world - ``frame.offset``). The sun is a ``directional`` emitter whose
-``direction`` is minus the unit vector toward the sun (:attr:`scenes.sun.Sun.direction`),
+``direction`` is minus the unit vector toward the sun (:attr:`landsight.scenes.sun.Sun.direction`),
 with ``irradiance`` = the sun's irradiance in W/m^2 (so a horizontal Lambertian plane of
 albedo ``a`` has radiance ``a E sin(el) / pi``); a disc sun (``Sun.disc``) is
-:data:`renderers.sun_disc.DISC_SAMPLES` directional emitters ``sun_000``... over the disc,
-each with ``E / N`` (:mod:`renderers.sun_disc`). The sky term is a ``constant``
+:data:`landsight.renderers.sun_disc.DISC_SAMPLES` directional emitters ``sun_000``... over the disc,
+each with ``E / N`` (:mod:`landsight.renderers.sun_disc`). The sky term is a ``constant``
 environment of radiance ``sky_fraction E / pi`` (irradiance ``sky_fraction E`` on an
 unobstructed horizontal plane). The surface BSDF is chosen by name through
-:mod:`renderers.reflectance`; an albedo map rides on the mesh as a vertex attribute.
+:mod:`landsight.renderers.reflectance`; an albedo map rides on the mesh as a vertex attribute.
 
 Rays for ground truth (camera pixels, lidar beams, shadow rays) are traced with
 :meth:`TerrainScene.ray_intersect` and :meth:`TerrainScene.ray_test`, which take and
@@ -22,25 +22,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from renderers.backend import is_jit_variant, mitsuba
-from renderers.mesh import MeshFrame, terrain_mesh
-from renderers.reflectance import bsdf_dict as reflectance_bsdf_dict
-from scenes.errors import InputError
-from scenes.sun import Sun
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.renderers.backend import is_jit_variant, mitsuba
+from landsight.renderers.mesh import MeshFrame, terrain_mesh
+from landsight.renderers.reflectance import bsdf_dict as reflectance_bsdf_dict
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 
 def bsdf_dict(surface: Surface) -> dict:
     """The Mitsuba BSDF description for a :class:`Surface` (chosen by name).
 
-    Kept for callers of the first skeleton; see :func:`renderers.reflectance.bsdf_dict`.
+    Kept for callers of the first skeleton; see :func:`landsight.renderers.reflectance.bsdf_dict`.
     """
     return reflectance_bsdf_dict(surface)
 
 
 def sun_emitter_dict(sun: Sun) -> dict:
-    """The point sun: one ``directional`` emitter (see :mod:`renderers.sun_disc` for the disc)."""
+    """The point sun: one ``directional`` emitter (see :mod:`landsight.renderers.sun_disc` for the
+    disc)."""
     mi = mitsuba()
     d = -sun.direction
     return {"type": "directional", "direction": mi.ScalarVector3f(*map(float, d)),
@@ -84,7 +85,7 @@ class TerrainScene:
         mi = mitsuba()
         params = mi.traverse(self.scene)
         if sun.disc:
-            from renderers.sun_disc import disc_directions
+            from landsight.renderers.sun_disc import disc_directions
 
             keys = sorted(k for k in params.keys()
                           if k.startswith("sun_") and k.endswith("to_world"))
@@ -241,7 +242,7 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
         desc["embree_use_robust_intersections"] = True
     if sun is not None:
         if sun.disc:
-            from renderers.sun_disc import emitter_dicts
+            from landsight.renderers.sun_disc import emitter_dicts
 
             desc.update(emitter_dicts(sun))
         else:

@@ -1,9 +1,10 @@
 """The camera's sensor: from linear radiance to digital numbers (DN).
 
 The chain is split into small steps so that the radiometric-fidelity stages slot in
-between them without touching callers (:func:`renderers.camera.sensor_dn`): the PSF
-and jitter blur of :mod:`renderers.optics` act on the band radiance, auto-exposure
-(:mod:`renderers.exposure`) sets ``exposure_s``, and :mod:`renderers.noise` replaces
+between them without touching callers (:func:`landsight.renderers.camera.sensor_dn`): the PSF
+and jitter blur of :mod:`landsight.renderers.optics` act on the band radiance, auto-exposure
+(:mod:`landsight.renderers.exposure`) sets ``exposure_s``, and :mod:`landsight.renderers.noise`
+replaces
 step 3 by shot/read/dark noise, fixed pattern and the full well before the ADC:
 
 1. :func:`band_radiance` - RGB radiance (W m^-2 sr^-1) to the sensor's single band
@@ -24,7 +25,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 
 @dataclass(frozen=True)

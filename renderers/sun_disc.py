@@ -2,7 +2,7 @@
 
 Howard & Seraji (2004) name shadows misread as rocks as the camera's weakness; the
 edge of a real shadow is a penumbra, because the sun is a disc of angular diameter
-``d = 0.533 deg / distance_au`` (:attr:`scenes.sun.Sun.angular_diameter_deg`; 0.35 deg at
+``d = 0.533 deg / distance_au`` (:attr:`landsight.scenes.sun.Sun.angular_diameter_deg`; 0.35 deg at
 Mars). Behind a vertical step of height ``h`` with the sun at elevation ``el`` the
 penumbra is ``h (1 / tan(el - d/2) - 1 / tan(el + d/2))`` wide.
 
@@ -44,8 +44,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.sun import Sun
+from landsight.core.errors import InputError
+from landsight.scenes.sun import Sun
 
 #: Directional emitters that represent the disc in the render, project default.
 DISC_SAMPLES = 64
@@ -102,7 +102,7 @@ def probe_directions(sun: Sun) -> np.ndarray:
 
 def emitter_dicts(sun: Sun, n: int = DISC_SAMPLES) -> dict[str, dict]:
     """The disc's directional emitters for ``mi.load_dict``, keyed ``sun_000`` ..."""
-    from renderers.backend import mitsuba
+    from landsight.renderers.backend import mitsuba
 
     mi = mitsuba()
     out = {}
@@ -134,7 +134,7 @@ def visible_counts(tscene, origins_scene: np.ndarray, normals: np.ndarray,
     -------
     ndarray of int32, shape (N,)
     """
-    from renderers.backend import is_jit_variant, mitsuba
+    from landsight.renderers.backend import is_jit_variant, mitsuba
 
     mi = mitsuba()
     n_pts = origins_scene.shape[0]
@@ -202,7 +202,7 @@ def visible_fraction(tscene, points_scene: np.ndarray, normals: np.ndarray,
     -------
     ndarray, shape (N,), float32
     """
-    from renderers.camera import shadow_offset_m
+    from landsight.renderers.camera import shadow_offset_m
 
     if tscene.sun is None:
         raise InputError("sun", "the scene has no sun")

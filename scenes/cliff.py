@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.errors import require_range
+from landsight.core.errors import require_range
 
 
 @dataclass(frozen=True)
@@ -31,11 +31,11 @@ class CliffWall:
         Total rise of the step, metres, in (0, 1000]. Default 8 m.
     azimuth_deg : float
         Direction in which the ground rises, degrees clockwise from north
-        (+y) toward east (+x), finite (the convention of :mod:`scenes.sun`).
+        (+y) toward east (+x), finite (the convention of :mod:`landsight.scenes.sun`).
         Default 90 (higher ground to the east).
     offset_m : float
         Signed distance of the scarp mid-line from the reference centre (the
-        grid centre in :func:`scenes.procedural.compose`) along
+        grid centre in :func:`landsight.scenes.procedural.compose`) along
         ``azimuth_deg``, metres. Default 0.
     width_m : float
         Horizontal width of the step, metres, > 0: ``height_m / width_m`` is

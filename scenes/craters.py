@@ -41,9 +41,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
-from scenes.grid import GeoGrid
-from scenes.terrain import CRATER_DTYPE, CRATER_LABEL_BASE
+from landsight.core.errors import InputError, require_range
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import CRATER_DTYPE, CRATER_LABEL_BASE
 
 #: Largest expected crater count accepted (protects memory and time).
 MAX_EXPECTED_CRATERS = 1_000_000

@@ -1,9 +1,9 @@
 """Real DEMs in and out through rasterio (GDAL): GeoTIFF, PDS3 IMG, ISIS3 cube, ...
 
 Issue 2, section 2: real terrain for the testbed. :func:`load_dem` reads one
-band of any raster GDAL opens into a :class:`scenes.terrain.Terrain`: nodata
+band of any raster GDAL opens into a :class:`landsight.scenes.terrain.Terrain`: nodata
 (and non-finite values) become the nodata mask, the cell size and the origin
-come from the file's affine transform (:meth:`scenes.grid.GeoGrid.from_affine`,
+come from the file's affine transform (:meth:`landsight.scenes.grid.GeoGrid.from_affine`,
 north-up square cells only), and the band's scale and offset, when the file
 has them (common in PDS3 DEMs), are applied. The CRS and the source path go
 into ``Terrain.metadata``. A real DEM has no rock or crater tables; its label
@@ -14,7 +14,7 @@ Note that the world frame of a real DEM is the file's projected frame (its
 rather than elevation - the values are used as they are.
 
 :func:`save_geotiff` writes a float32, single-band GeoTIFF with NaN as nodata,
-for elevation and other maps on a :class:`~scenes.grid.GeoGrid`.
+for elevation and other maps on a :class:`landsight.scenes.grid.GeoGrid`.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import Terrain
 
 #: Field named in the errors of :func:`load_dem` (the CLI option).
 DEM_FIELD = "--dem"
@@ -220,7 +220,7 @@ def save_geotiff(path: str | os.PathLike, array: np.ndarray, grid: GeoGrid,
             raise InputError("crs", f"not a valid coordinate reference system: {err}") from None
     if not p.parent.is_dir():
         raise InputError("path", f"folder '{p.parent}' does not exist")
-    from scenes.atomic import atomic_path
+    from landsight.core.atomic import atomic_path
 
     with atomic_path(p, suffix=".tmp.tif") as tmp, rasterio.open(
             tmp, "w", driver="GTiff", width=grid.cols, height=grid.rows, count=1, dtype=dtype,

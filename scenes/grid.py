@@ -14,7 +14,7 @@ Coordinate conventions (stated once, here):
   ``y = origin_y_m - (row + 0.5) * cell_size_m``.
 
 Maps of different sensors are aligned only through their grids, never by
-array shape (see :mod:`fusion`).
+array shape (see :mod:`landsight.fusion`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 
 @dataclass(frozen=True)

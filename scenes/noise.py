@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Sensor and spacecraft pose: position and attitude, one convention for every sensor.
 
-Conventions (stated once, here; world frame as in :mod:`scenes.grid`, ENU metres):
+Conventions (stated once, here; world frame as in :mod:`landsight.scenes.grid`, ENU metres):
 
 * Zero attitude is **nadir**: the boresight points along world ``-z``; the sensor's
   image "up" (decreasing row index) is world ``+y`` (north) and image "right"
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 
 def _rx(a: float) -> np.ndarray:

@@ -6,14 +6,14 @@ craters, cliff walls and flat surfaces (paper section III; METHOD.md section
 georeferenced grid, deterministically from a seed:
 
 * base relief: spectral fractal noise at a requested RMS slope
-  (:mod:`scenes.noise`);
-* a cliff wall: a straight scarp (:mod:`scenes.cliff`);
+  (:mod:`landsight.scenes.noise`);
+* a cliff wall: a straight scarp (:mod:`landsight.scenes.cliff`);
 * craters: power-law size-frequency distribution, fresh simple profile
-  (:mod:`scenes.craters`);
-* rocks: the Golombek-Rapp model, half-buried ellipsoids (:mod:`scenes.rocks`).
+  (:mod:`landsight.scenes.craters`);
+* rocks: the Golombek-Rapp model, half-buried ellipsoids (:mod:`landsight.scenes.rocks`).
 
 They are applied in that order: relief, cliff and craters add up; rocks are
-draped on the result. The label raster follows :mod:`scenes.terrain`
+draped on the result. The label raster follows :mod:`landsight.scenes.terrain`
 (ground 0, crater ``CRATER_LABEL_BASE + j``, rock ``ROCK_LABEL_BASE + i``,
 rocks drawn over craters). Each component draws from its own random stream
 (``SeedSequence(seed, spawn_key=(i,))``), so switching one component off or
@@ -30,13 +30,13 @@ from typing import Any
 
 import numpy as np
 
-from scenes.cliff import CliffWall, cliff_elevation
-from scenes.craters import CraterPopulation, add_craters, sample_craters
-from scenes.errors import InputError, require_range
-from scenes.grid import GeoGrid
-from scenes.noise import FractalRelief, fractal_relief
-from scenes.rocks import RockPopulation, add_rocks, sample_rocks
-from scenes.terrain import GROUND_LABEL, Terrain, empty_craters, empty_rocks
+from landsight.core.errors import InputError, require_range
+from landsight.scenes.cliff import CliffWall, cliff_elevation
+from landsight.scenes.craters import CraterPopulation, add_craters, sample_craters
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.noise import FractalRelief, fractal_relief
+from landsight.scenes.rocks import RockPopulation, add_rocks, sample_rocks
+from landsight.scenes.terrain import GROUND_LABEL, Terrain, empty_craters, empty_rocks
 
 __all__ = [
     "TERRAIN_KINDS", "CliffWall", "CraterPopulation", "FractalRelief", "RockPopulation",
@@ -115,7 +115,7 @@ def compose(grid: GeoGrid, seed: int = 0, relief: FractalRelief | None = None,
         rock_table = sample_rocks(grid, rocks, _rng(seed, "rocks"))
         z, labels = add_rocks(z, labels, grid, rock_table)
     metadata = {
-        "generator": "scenes.procedural",
+        "generator": "landsight.scenes.procedural",
         "seed": seed,
         "relief": None if relief is None else dataclasses.asdict(relief),
         "craters": None if craters is None else dataclasses.asdict(craters),

@@ -39,10 +39,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import exp1
 
-from scenes.craters import grid_window
-from scenes.errors import InputError, require_range
-from scenes.grid import GeoGrid
-from scenes.terrain import ROCK_DTYPE, ROCK_LABEL_BASE
+from landsight.core.errors import InputError, require_range
+from landsight.scenes.craters import grid_window
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import ROCK_DTYPE, ROCK_LABEL_BASE
 
 #: Valid range of the rock abundance ``k`` (Golombek & Rapp 1997 fits).
 K_RANGE = (0.01, 0.40)

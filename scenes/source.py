@@ -7,17 +7,17 @@ from __future__ import annotations
 
 import os
 
-from scenes.terrain import Terrain
+from landsight.scenes.terrain import Terrain
 
 
 def load_terrain(kind: str = "default", dem: str | os.PathLike | None = None, seed: int = 0,
                  size_cells: int = 256, cell_size_m: float = 0.5) -> Terrain:
-    """A real DEM when ``dem`` is given (:func:`scenes.dem.load_dem`), else the procedural
-    terrain ``kind`` (:func:`scenes.procedural.generate`, deterministic from ``seed``)."""
+    """A real DEM when ``dem`` is given (:func:`landsight.scenes.dem.load_dem`), else the procedural
+    terrain ``kind`` (:func:`landsight.scenes.procedural.generate`, deterministic from ``seed``)."""
     if dem is not None:
-        from scenes.dem import load_dem
+        from landsight.scenes.dem import load_dem
 
         return load_dem(dem)
-    from scenes.procedural import generate
+    from landsight.scenes.procedural import generate
 
     return generate(kind, seed=seed, size_cells=size_cells, cell_size_m=cell_size_m)

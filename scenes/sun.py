@@ -3,7 +3,7 @@
 Azimuth is measured in degrees clockwise from north (+y) toward east (+x);
 elevation in degrees above the horizontal. The unit vector toward the sun is
 ``s = (sin az cos el, cos az cos el, sin el)`` in the world ENU frame of
-:mod:`scenes.grid`.
+:mod:`landsight.scenes.grid`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 #: Mean solar irradiance at Mars' mean distance (1.524 AU), W/m^2 - a default.
 MARS_SOLAR_IRRADIANCE_W_M2 = 586.2
@@ -38,7 +38,7 @@ class Sun:
         Heliocentric distance (AU), sets the solar disc's angular size.
     disc : bool
         Render the sun as a disc of :attr:`angular_diameter_deg` (penumbrae, and the
-        ``shadow_fraction`` ground truth; :mod:`renderers.sun_disc`) instead of a
+        ``shadow_fraction`` ground truth; :mod:`landsight.renderers.sun_disc`) instead of a
         point at infinity (hard shadows, the default).
     """
 

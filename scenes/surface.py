@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 REFLECTANCE_MODELS = ("lambert", "lommel-seeliger", "lunar-lambert", "hapke")
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
 
 #: Label of a plain ground cell.
 GROUND_LABEL = 0
@@ -46,7 +46,7 @@ class Terrain:
         Elevation in metres (world ``z``). Values under ``nodata_mask`` are
         meaningless (kept finite so they can never poison arithmetic).
     grid : GeoGrid
-        Where the cells are (see :mod:`scenes.grid`).
+        Where the cells are (see :mod:`landsight.scenes.grid`).
     nodata_mask : ndarray of bool, shape (rows, cols)
         True where the DEM has no data.
     labels : ndarray of int32, shape (rows, cols)

@@ -1,5 +1,5 @@
 import sys
 
-from studies.cli import main
+from landsight.studies.cli import main
 
 sys.exit(main())

@@ -7,7 +7,7 @@ Data
     Each case is a terrain (procedural kind and seed, or a real DEM), one lidar frame
     from ``altitude_m`` with range noise ``noise_m`` (the study pipeline's scan, gridding
     at the beam spacing and noise-aware roughness), and the contact truth of the
-    terrain (:mod:`hazard.truth`) on the lidar map's grid. A case keeps only the
+    terrain (:mod:`landsight.hazard.truth`) on the lidar map's grid. A case keeps only the
     plane-fit characteristics (slope, roughness beyond noise), so every candidate set
     shape is scored without scanning again.
 Model
@@ -17,7 +17,7 @@ Model
     paper-reading sets are ``u = 1/3, v = 2/3`` (``table1-paper``).
 Objective
     A cell is called landable where the footprint minimum of T reaches the site
-    threshold (what :func:`fusion.site.select_site` qualifies). On the calibration cases
+    threshold (what :func:`landsight.fusion.site.select_site` qualifies). On the calibration cases
     at the lidar's default noise, keep the shapes of the ``(u, v)`` grid whose precision
     (landable calls that are truly landable) reaches the floor on every terrain kind
     (``TARGET_PRECISION``, or just below the best any shape reaches when none reaches
@@ -47,9 +47,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.classes import SITE_THRESHOLD
-from hazard.lander import LanderSpec
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.classes import SITE_THRESHOLD
+from landsight.hazard.lander import LanderSpec
 
 #: Smallest precision of the landable calls on every calibration kind (0.98 held out,
 #: with a margin), and how far below the best reachable the floor may go when no set
@@ -128,14 +128,14 @@ class CaseData:
 
 
 def _terrain(case: Case):
-    from scenes.procedural import generate
-    from scenes.source import load_terrain
+    from landsight.scenes.procedural import generate
+    from landsight.scenes.source import load_terrain
 
     if case.dem:
         return load_terrain(dem=case.dem)
     over = {"rocks": {"k": case.rocks_k}} if case.rocks_k else {}
     if case.rocks_k and case.kind in ("craters", "cliff"):
-        from scenes.rocks import RockPopulation
+        from landsight.scenes.rocks import RockPopulation
 
         over = {"rocks": RockPopulation(k=case.rocks_k)}
     return generate(case.kind, seed=case.seed, size_cells=TERRAIN_CELLS,
@@ -145,16 +145,16 @@ def _terrain(case: Case):
 def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> CaseData:
     """Scan the case's terrain and compute what the fit needs (see module docstring);
     the plane-fit window is ``window_fraction`` of the lander footprint."""
-    from fusion.resample import resample_map
-    from fusion.site import disc_kernel, footprint_minimum
-    from hazard.elevation_map import elevation_from_scan
-    from hazard.noise_roughness import cell_noise_m, roughness_beyond_noise
-    from hazard.terrain_features import terrain_features
-    from hazard.truth import ground_truth
-    from renderers.lidar import LidarModel, scan_lidar
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from studies.pipeline import CELLS_PER_BEAM_SPACING
+    from landsight.fusion.resample import resample_map
+    from landsight.fusion.site import disc_kernel, footprint_minimum
+    from landsight.hazard.elevation_map import elevation_from_scan
+    from landsight.hazard.noise_roughness import cell_noise_m, roughness_beyond_noise
+    from landsight.hazard.terrain_features import terrain_features
+    from landsight.hazard.truth import ground_truth
+    from landsight.renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.studies.pipeline import CELLS_PER_BEAM_SPACING
 
     terrain = _terrain(case)
     truth = ground_truth(terrain, lander)
@@ -186,7 +186,7 @@ def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> C
 def table1_document(u_slope: float, v_slope: float, u_rough: float, v_rough: float,
                     base: Path | None = None) -> dict:
     """The Table I rule base with the sets of the module docstring (TOML as a dict)."""
-    from hazard.rulebases import rule_base_path
+    from landsight.hazard.rulebases import rule_base_path
 
     d = tomllib.loads(Path(base or rule_base_path("table1-paper")).read_text())
     for name, (u, v), sets in (("slope_deg", (u_slope, v_slope), ("FLAT", "SLOPED", "STEEP")),
@@ -204,7 +204,7 @@ def table1_document(u_slope: float, v_slope: float, u_rough: float, v_rough: flo
 def t_table(doc: dict, lander: LanderSpec, n: int = 211, top: float = 1.05):
     """T over normalised inputs ``slope / limit`` and ``roughness / clearance`` in
     ``[0, top]`` (``n`` points each; beyond ``1`` every set is saturated)."""
-    from hazard.fuzzy.rules import RuleBase
+    from landsight.hazard.fuzzy.rules import RuleBase
 
     rb = RuleBase.from_dict(doc, params=lander.params())
     g = np.linspace(0.0, top, n)
@@ -226,7 +226,7 @@ def predict_t(table, top: float, data: CaseData, lander: LanderSpec) -> np.ndarr
 def landable_calls(t: np.ndarray, unknown: np.ndarray, cell_size_m: float,
                    lander: LanderSpec) -> np.ndarray:
     """Where the footprint minimum of T reaches the site threshold."""
-    from fusion.site import disc_kernel, footprint_minimum
+    from landsight.fusion.site import disc_kernel, footprint_minimum
 
     h = np.where(unknown, -1.0, t).astype(np.float32)
     return footprint_minimum(h, disc_kernel(lander.footprint_m, cell_size_m), -1.0) >= \
@@ -355,13 +355,14 @@ class Validation:
 
 def validate(data: Sequence[CaseData], rule_base_doc: dict, name: str,
              lander: LanderSpec) -> Validation:
-    """Score a rule base through the real engine (:func:`hazard.thazard.active_sensor_hazard`
+    """Score a rule base through the real engine
+    (:func:`landsight.hazard.thazard.active_sensor_hazard`
     with the case's noise) on held-out cases: landable calls per group at 0.05 m noise,
     site trials, and the cell false alarms per noise level."""
-    from fusion.site import NoSiteError, select_site
-    from hazard.fuzzy.rules import RuleBase
-    from hazard.thazard import active_sensor_hazard
-    from studies.metrics import cell_metrics
+    from landsight.fusion.site import NoSiteError, select_site
+    from landsight.hazard.fuzzy.rules import RuleBase
+    from landsight.hazard.thazard import active_sensor_hazard
+    from landsight.studies.metrics import cell_metrics
 
     rb = RuleBase.from_dict(rule_base_doc, params=lander.params())
     per, fa_sum, fa_n = [], {}, {}
@@ -536,7 +537,7 @@ def run_calibration(held_out_dems: Sequence[str | Path] = (), quick: bool = Fals
     ``(toml_text, fit, calibrated_validation, paper_validation, held_out_cases)``."""
     from tqdm import tqdm
 
-    from renderers.backend import set_variant
+    from landsight.renderers.backend import set_variant
 
     set_variant()
     lander = lander or LanderSpec()
@@ -560,7 +561,7 @@ def run_calibration(held_out_dems: Sequence[str | Path] = (), quick: bool = Fals
               disable=not (progress and sys.stderr.isatty()),
               leave=False) as fbar:
         f = fit(cal_data, lander, progress=fbar.update)
-    from hazard.rulebases import rule_base_path
+    from landsight.hazard.rulebases import rule_base_path
 
     paper_doc = tomllib.loads(rule_base_path("table1-paper").read_text())
     v_cal = validate(held_data, table1_document(*f.params), "table1 (calibrated)", lander)

@@ -2,7 +2,7 @@
 
 Howard & Seraji 2004, section II-C: the camera's T-hazard comes from the local
 intensity standard deviation V (eq. 1) and four sets the paper gives no numbers for.
-The fit mirrors :mod:`studies.calibrate` for the lidar, in the image:
+The fit mirrors :mod:`landsight.studies.calibrate` for the lidar, in the image:
 
 Data
     Each case is a procedural terrain under a sun elevation, one nadir frame from
@@ -12,15 +12,15 @@ Data
 Model
     ``SMOOTH = [p, p + d]``, ``ROUGH = [p, p + d, p + 2d]``, ``VERY-ROUGH = [p + d,
     p + 2d, p + 3d]``, ``ROCKY = [p + 2d, p + 3d]``, in units of the image's white level
-    (:func:`hazard.thazard.default_intensity_scale`); ``camera-paper`` keeps the
+    (:func:`landsight.hazard.thazard.default_intensity_scale`); ``camera-paper`` keeps the
     previous hand-set shapes.
 Objective
     As for the lidar: the landable calls (footprint minimum of T in pixels at the site
     threshold) must reach the precision floor on every kind, then the largest smallest
     recall wins. A camera sees no tilt, so a precision floor no candidate reaches is
-    lowered to just below the best (as :func:`studies.calibrate.fit` does).
+    lowered to just below the best (as :func:`landsight.studies.calibrate.fit` does).
 Validation
-    Held-out seeds and sun elevations, through :func:`hazard.thazard.camera_hazard`.
+    Held-out seeds and sun elevations, through :func:`landsight.hazard.thazard.camera_hazard`.
 """
 
 from __future__ import annotations
@@ -35,9 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hazard.classes import SITE_THRESHOLD
-from hazard.lander import LanderSpec
-from studies.calibrate import (
+from landsight.hazard.classes import SITE_THRESHOLD
+from landsight.hazard.lander import LanderSpec
+from landsight.studies.calibrate import (
     PRECISION_SLACK,
     TARGET_PRECISION,
     Scores,
@@ -97,16 +97,16 @@ class CameraData:
 
 
 def case_data(case: CameraCase, lander: LanderSpec) -> CameraData:
-    from fusion.site import disc_kernel, footprint_minimum
-    from hazard.image_roughness import intensity_std
-    from hazard.thazard import default_intensity_scale
-    from hazard.truth import ground_truth
-    from renderers.camera import CameraModel, RenderSettings, render_frame
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from scenes.procedural import generate
-    from scenes.sun import Sun
-    from studies.pipeline import _odd
+    from landsight.fusion.site import disc_kernel, footprint_minimum
+    from landsight.hazard.image_roughness import intensity_std
+    from landsight.hazard.thazard import default_intensity_scale
+    from landsight.hazard.truth import ground_truth
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.scenes.procedural import generate
+    from landsight.scenes.sun import Sun
+    from landsight.studies.pipeline import _odd
 
     terrain = generate(case.kind, seed=case.seed, size_cells=384, cell_size_m=0.5)
     truth = ground_truth(terrain, lander)
@@ -136,7 +136,7 @@ def case_data(case: CameraCase, lander: LanderSpec) -> CameraData:
 
 
 def camera_document(p: float, d: float) -> dict:
-    from hazard.rulebases import rule_base_path
+    from landsight.hazard.rulebases import rule_base_path
 
     doc = tomllib.loads(rule_base_path("camera-paper").read_text())
     s = doc["inputs"]["intensity_std"]["sets"]
@@ -150,7 +150,7 @@ def camera_document(p: float, d: float) -> dict:
 
 
 def _table(doc: dict, n: int = 2001, top: float = 1.0):
-    from hazard.fuzzy.rules import RuleBase
+    from landsight.hazard.fuzzy.rules import RuleBase
 
     rb = RuleBase.from_dict(doc, params={"intensity_scale": 1.0})
     g = np.linspace(0.0, top, n)
@@ -158,7 +158,7 @@ def _table(doc: dict, n: int = 2001, top: float = 1.0):
 
 
 def landable(t: np.ndarray, unknown: np.ndarray, footprint_px: float) -> np.ndarray:
-    from fusion.site import disc_kernel, footprint_minimum
+    from landsight.fusion.site import disc_kernel, footprint_minimum
 
     h = np.where(unknown, -1.0, t).astype(np.float32)
     return footprint_minimum(h, disc_kernel(footprint_px, 1.0), -1.0) >= \
@@ -200,10 +200,10 @@ def fit(data: Sequence[CameraData]) -> CameraFit:
 
 
 def validate(data: Sequence[CameraData], doc: dict, lander: LanderSpec) -> dict:
-    """Landable-call scores per kind through :func:`hazard.thazard.camera_hazard`."""
-    from hazard.fuzzy.rules import RuleBase
-    from hazard.thazard import camera_hazard
-    from scenes.grid import GeoGrid
+    """Landable-call scores per kind through :func:`landsight.hazard.thazard.camera_hazard`."""
+    from landsight.hazard.fuzzy.rules import RuleBase
+    from landsight.hazard.thazard import camera_hazard
+    from landsight.scenes.grid import GeoGrid
 
     per = []
     for x in data:
@@ -219,7 +219,7 @@ def validate(data: Sequence[CameraData], doc: dict, lander: LanderSpec) -> dict:
 def run_camera_calibration(lander: LanderSpec | None = None, progress: bool = False,
                            quick: bool = False):
     """Fit and validate; return ``(toml_text, fit, held_out_scores, paper_scores)``."""
-    from renderers.backend import set_variant, thread_count
+    from landsight.renderers.backend import set_variant, thread_count
 
     set_variant()
     with thread_count(1):  # bit-identical renders: the same command writes the same file
@@ -229,7 +229,7 @@ def run_camera_calibration(lander: LanderSpec | None = None, progress: bool = Fa
 def _run(lander: LanderSpec, progress: bool, quick: bool):
     from tqdm import tqdm
 
-    from hazard.rulebases import rule_base_path
+    from landsight.hazard.rulebases import rule_base_path
 
     cal, held = calibration_suite(), held_out_suite()
     if quick:

@@ -3,7 +3,7 @@
 A study is one TOML file: terrain, lander, sun, spacecraft, sensors, rule sets,
 site-selection policy and a sweep over any of those fields. Unknown keys are
 errors; every value is range-checked; errors are reported as one line naming
-the dotted key and what is allowed (:class:`scenes.errors.InputError`).
+the dotted key and what is allowed (:class:`landsight.core.errors.InputError`).
 
 The sweep maps dotted keys (``"sun.elevation_deg"``) to a list of values or a
 range (``{start, stop, num}`` inclusive, or ``{start, stop, step}``), plus the
@@ -22,8 +22,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from scenes.errors import InputError
-from studies.provenance import config_hash
+from landsight.core.errors import InputError
+from landsight.studies.provenance import config_hash
 
 SCHEMA_VERSION = 1
 SENSOR_NAMES = ("camera", "lidar", "radar")
@@ -51,14 +51,15 @@ class TerrainConfig(_Strict):
 
 
 class LanderConfig(_Strict):
-    """The lander (:class:`hazard.lander.LanderSpec`): a preset, then any field given here.
+    """The lander (:class:`landsight.hazard.lander.LanderSpec`): a preset, then any field given
+    here.
 
     ``preset`` names a shipped preset (``hazard/landers/*.toml``) or a TOML file (relative
     paths resolve against the study file's folder). Every other key left out takes the
-    preset's value, or the :class:`~hazard.lander.LanderSpec` default without a preset:
+    preset's value, or the :class:`landsight.hazard.lander.LanderSpec` default without a preset:
     a 4 m plate (``footprint_m``) on four pads, 15 deg tilt limit (``slope_limit_deg``),
     0.5 m belly clearance (``obstacle_limit_m``), heading unknown. The ranges are
-    :class:`~hazard.lander.LanderSpec`'s, checked when the study loads.
+    :class:`landsight.hazard.lander.LanderSpec`'s, checked when the study loads.
     """
 
     preset: str | None = None
@@ -82,8 +83,8 @@ class LanderConfig(_Strict):
         return self
 
     def spec(self):
-        """The resolved :class:`hazard.lander.LanderSpec`."""
-        from hazard.lander import LanderSpec, load_lander
+        """The resolved :class:`landsight.hazard.lander.LanderSpec`."""
+        from landsight.hazard.lander import LanderSpec, load_lander
 
         fields = {k: v for k, v in self.model_dump().items() if k != "preset" and v is not None}
         if "pad_angles_deg" in fields:
@@ -165,7 +166,7 @@ class CameraConfig(_Strict):
     def _surface(self) -> CameraConfig:
         # the reflectance parameters are checked when the study loads, not when a sample
         # fails (an unknown name used to be accepted and ignored)
-        from renderers.regolith import make_surface
+        from landsight.renderers.regolith import make_surface
 
         try:
             make_surface(self.reflectance, None if (self.regolith_preset and self.preset_albedo)
@@ -235,7 +236,7 @@ class FusionConfig(_Strict):
 
 
 class SiteConfig(_Strict):
-    """Site selection (:mod:`fusion.site`).
+    """Site selection (:mod:`landsight.fusion.site`).
 
     ``rule = "footprint"`` (default) asks the whole lander footprint to be safe and
     certain; ``"paper"`` is the paper's one-cell rule. Where no site meets the
@@ -254,7 +255,7 @@ class SiteConfig(_Strict):
 class OutputConfig(_Strict):
     """What the dataset files look like (not what is computed: metrics do not depend on it)."""
 
-    #: EXR compression of every product (see :data:`scenes.exr.COMPRESSIONS`, all lossless).
+    #: EXR compression of every product (see :data:`landsight.core.exr.COMPRESSIONS`, all lossless).
     #: Default "none": ZIP compressing a camera frame's float noise costs about as much as
     #: rendering it and only halves the file (15.7 -> 7.6 MB at 512 x 512); choose "zip"
     #: or "zstd" for archiving.
@@ -380,9 +381,9 @@ def input_file_digests(study: StudyConfig) -> dict[str, str]:
     ``.toml`` path the config or its sweep names (``rules.*``, ``lander.preset``)."""
     import hashlib
 
-    from fusion.certainty import RULES_DIR as CERTAINTY_DIR
-    from hazard.lander import LANDERS_DIR
-    from hazard.rulebases import RULES_DIR
+    from landsight.fusion.certainty import RULES_DIR as CERTAINTY_DIR
+    from landsight.hazard.lander import LANDERS_DIR
+    from landsight.hazard.rulebases import RULES_DIR
 
     paths = {p for d in (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR) for p in d.glob("*.toml")}
     named = [study.rules.lidar, study.rules.radar, study.rules.camera, study.lander.preset]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from studies.store import MANIFEST_FILE, StudyStore, atomic_write_bytes
+from landsight.studies.store import MANIFEST_FILE, StudyStore, atomic_write_bytes
 
 
 def flatten(d: dict, prefix: str = "") -> dict:

@@ -1,6 +1,6 @@
 """Metrics of hazard maps against ground truth (cell level and site level).
 
-Classes follow the output sets (:mod:`hazard.classes`): a hazard value belongs to the
+Classes follow the output sets (:mod:`landsight.hazard.classes`): a hazard value belongs to the
 set of largest membership, split at the crossovers of the default triangles (UNSAFE
 below 42.5, VERY-RISKY below 127.5, RISKY below 212.5, SAFE from 212.5). The binary call
 is "safe" for the SAFE class only (a default of this project).
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hazard.classes import SAFE_CLASS, hazard_class
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.classes import SAFE_CLASS, hazard_class
 
 
 def confusion_matrix(pred_class: np.ndarray, true_class: np.ndarray, mask: np.ndarray | None = None,

@@ -2,13 +2,13 @@
 
 terrain -> Mitsuba scene -> each sensor of the suite images the terrain from the
 spacecraft's pose (camera frame, lidar and radar range scans) -> T-hazard maps
-(:mod:`hazard`) -> alignment, certainty, F-hazard and certainty maps, site selection
-(:mod:`fusion`) -> scores against ground truth known from the terrain itself
-(:mod:`studies.metrics`).
+(:mod:`landsight.hazard`) -> alignment, certainty, F-hazard and certainty maps, site selection
+(:mod:`landsight.fusion`) -> scores against ground truth known from the terrain itself
+(:mod:`landsight.studies.metrics`).
 
 Only what the spacecraft would know places and fuses the maps (poses, intrinsics,
 its own ranges); ground truth is computed separately and used for scoring only.
-Every product is written atomically into the sample folder (see :mod:`studies.store`).
+Every product is written atomically into the sample folder (see :mod:`landsight.studies.store`).
 """
 
 from __future__ import annotations
@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Attitude, Mount, Pose
-from scenes.source import load_terrain
-from scenes.sun import Sun
-from scenes.surface import Surface
-from scenes.terrain import Terrain
-from studies.config import MountConfig, Sample, StudyConfig, TerrainConfig
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Mount, Pose
+from landsight.scenes.source import load_terrain
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
+from landsight.studies.config import MountConfig, Sample, StudyConfig, TerrainConfig
 
 #: A lidar/radar elevation cell spans this many beam spacings on the ground (project default).
 CELLS_PER_BEAM_SPACING = 1.0
@@ -73,11 +73,11 @@ def _odd(n: float) -> int:
 
 
 def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
-    from fusion.certainty import rule_set_name
-    from fusion.sensors import SensorIntrinsics, SensorMapInput
-    from hazard.thazard import camera_hazard
-    from renderers.camera import CameraModel, RenderSettings, render_frame
-    from renderers.frame import write_frame, write_preview_png
+    from landsight.fusion.certainty import rule_set_name
+    from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+    from landsight.hazard.thazard import camera_hazard
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.frame import write_frame, write_preview_png
 
     cc = config.sensors.camera
     if cc.fov_deg is not None:
@@ -88,10 +88,10 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
         cam = CameraModel(cc.resolution_px, cc.resolution_px)
     mount = make_mount(cc.mount)
     pose = mount.sensor_pose(sc_pose)
-    from renderers.exposure import ExposureControl
-    from renderers.noise import NoiseModel
-    from renderers.optics import JitterModel, Optics
-    from renderers.sensor_model import SensorModel
+    from landsight.renderers.exposure import ExposureControl
+    from landsight.renderers.noise import NoiseModel
+    from landsight.renderers.optics import JitterModel, Optics
+    from landsight.renderers.sensor_model import SensorModel
 
     noise = (NoiseModel(cc.gain_e_per_dn, cc.read_noise_e, cc.dark_current_e_s, cc.full_well_e,
                         cc.prnu, cc.dsnu_e_s, fpn_seed=cc.fpn_seed) if cc.noise else None)
@@ -137,15 +137,15 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
             lander, terrain: Terrain):
     import warnings
 
-    from fusion.certainty import rule_set_name
-    from fusion.sensors import SensorIntrinsics, SensorMapInput
-    from hazard.elevation_map import elevation_from_scan, write_geotiff
-    from hazard.maps import HazardMap
-    from hazard.thazard import active_sensor_hazard
-    from renderers.scan import write_scan
+    from landsight.fusion.certainty import rule_set_name
+    from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+    from landsight.hazard.elevation_map import elevation_from_scan, write_geotiff
+    from landsight.hazard.maps import HazardMap
+    from landsight.hazard.thazard import active_sensor_hazard
+    from landsight.renderers.scan import write_scan
 
     if name == "lidar":
-        from renderers.lidar import LidarModel, scan_lidar
+        from landsight.renderers.lidar import LidarModel, scan_lidar
 
         lc = config.sensors.lidar
         model = LidarModel(rows=lc.beams, cols=lc.beams, fov_x_deg=lc.fov_deg,
@@ -154,7 +154,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
         scan_fn, cell_cfg, mount_cfg = scan_lidar, lc.cell_size_m, lc.mount
         rules, beyond_noise = config.rules.lidar, lc.roughness_beyond_noise
     else:
-        from renderers.radar import RadarModel, scan_radar
+        from landsight.renderers.radar import RadarModel, scan_radar
 
         rc = config.sensors.radar
         model = RadarModel(rows=rc.beams, cols=rc.beams, beamwidth_deg=rc.beamwidth_deg,
@@ -185,7 +185,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     note = "no return in the range window" if emap.unknown.all() else None
     noise = None
     if beyond_noise:
-        from hazard.noise_roughness import cell_noise_m
+        from landsight.hazard.noise_roughness import cell_noise_m
 
         # the sensor's own noise model at its range (vertical ~ range noise near nadir)
         sigma_r = model.noise_m + getattr(model, "noise_range_frac", 0.0) * (
@@ -229,7 +229,7 @@ def _labels_on_grid(terrain: Terrain, grid: GeoGrid) -> np.ndarray:
 def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
     """Share of the camera's valid pixels in each cell whose hit point is in shadow
     (ground truth from the renderer; NaN where the camera saw nothing)."""
-    from hazard.elevation_map import grid_points
+    from landsight.hazard.elevation_map import grid_points
 
     # world x, y of the valid pixels only, one channel at a time (selecting whole
     # (H, W, 3) rows with the mask costs 15 times more)
@@ -267,13 +267,13 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
     dict
         The frame's metrics (per sensor, fused, shadow, site; see the record schema).
     """
-    from fusion.pipeline import fuse_sensors
-    from fusion.resample import resample_map
-    from fusion.site import NoSiteError, select_site, select_site_paper
-    from hazard.maps import HazardMap
-    from hazard.truth import TRUTH_LAYERS
-    from scenes.exr import write_exr
-    from studies.metrics import cell_metrics, shadow_misclassification, site_truly_safe
+    from landsight.core.exr import write_exr
+    from landsight.fusion.pipeline import fuse_sensors
+    from landsight.fusion.resample import resample_map
+    from landsight.fusion.site import NoSiteError, select_site, select_site_paper
+    from landsight.hazard.maps import HazardMap
+    from landsight.hazard.truth import TRUTH_LAYERS
+    from landsight.studies.metrics import cell_metrics, shadow_misclassification, site_truly_safe
 
     terrain, ts, lander, truth = ctx.terrain, ctx.scene, ctx.lander, ctx.truth
     sc_pose = spacecraft_pose(config, terrain, seed)
@@ -376,14 +376,14 @@ def steer(position: tuple[float, float], target: tuple[float, float],
 
 
 def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) -> dict:
-    """A descent (:class:`studies.config.DescentConfig`): one frame per step, the site
+    """A descent (:class:`landsight.studies.config.DescentConfig`): one frame per step, the site
     retargeted as the spacecraft comes down. The final step's products are the sample's;
     with ``save_steps`` every step's go to ``steps/NN/``. Writes ``descent.csv``."""
     import shutil
 
     import pandas as pd
 
-    from studies.store import atomic_write_bytes
+    from landsight.studies.store import atomic_write_bytes
 
     d = config.descent
     alts = d.altitudes_m()
@@ -432,8 +432,8 @@ def make_sun(config: StudyConfig) -> Sun:
 
 def _world_key(config: StudyConfig) -> str:
     """Everything the world (terrain, scene, truth) depends on; the sun's direction is
-    left out because :meth:`renderers.scene.TerrainScene.set_sun` moves it in place."""
-    from studies.provenance import canonical_json
+    left out because :meth:`landsight.renderers.scene.TerrainScene.set_sun` moves it in place."""
+    from landsight.studies.provenance import canonical_json
 
     cc = config.sensors.camera
     surface = {k: getattr(cc, k) for k in ("reflectance", "reflectance_params",
@@ -449,9 +449,9 @@ def _world_key(config: StudyConfig) -> str:
 
 def build_world(config: StudyConfig) -> SampleContext:
     """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample."""
-    from hazard.truth import ground_truth
-    from renderers.regolith import make_surface
-    from renderers.scene import build_scene
+    from landsight.hazard.truth import ground_truth
+    from landsight.renderers.regolith import make_surface
+    from landsight.renderers.scene import build_scene
 
     terrain = make_terrain(config.terrain)
     lander = config.lander.spec()

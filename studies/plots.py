@@ -1,6 +1,6 @@
 """Figures of a study: matplotlib (Agg) plots on plain arrays, one figure per function.
 
-These are the figures of a study report (:mod:`studies.report`): error curves of
+These are the figures of a study report (:mod:`landsight.studies.report`): error curves of
 hazard maps against ground truth over a swept parameter or over altitude during a
 descent, shadow misclassification against sun elevation, the share of truly safe
 sites per sensor suite with 95 % Wilson intervals (paper section III, the suite
@@ -34,16 +34,16 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
-from hazard.classes import CLASS_NAMES
-from scenes.errors import InputError
-from studies.metrics import wilson_interval
+from landsight.core.errors import InputError
+from landsight.hazard.classes import CLASS_NAMES
+from landsight.studies.metrics import wilson_interval
 
 #: One colour per sensor, the same in every figure (Okabe-Ito palette).
 SENSOR_COLORS = {"camera": "#E69F00", "lidar": "#0072B2", "radar": "#009E73",
                  "fused": "#1A1A1A"}
 #: Display order of sensors in legends and panels.
 SENSOR_ORDER = ("camera", "lidar", "radar", "fused")
-#: Colour of UNKNOWN cells (the dim red of :meth:`hazard.maps.HazardMap.to_png`).
+#: Colour of UNKNOWN cells (the dim red of :meth:`landsight.hazard.maps.HazardMap.to_png`).
 UNKNOWN_COLOR = (120 / 255, 40 / 255, 40 / 255)
 #: Line styles that tell groups (suites, rule sets) apart within one sensor colour.
 GROUP_LINESTYLES = ("-", "--", ":", "-.")

@@ -1,6 +1,6 @@
 """The camera against a real image: Gale crater DEM rendered under a fitted sun vs HiRISE.
 
-The radiometric models of the camera (:mod:`renderers.regolith`) are checked against a
+The radiometric models of the camera (:mod:`landsight.renderers.regolith`) are checked against a
 real orbital image of the same ground. ``../shared/data/real/mars_gale_1m`` holds a 1 m
 DEM of a dune field and outcrop in Gale crater (Mars2000 equidistant cylindrical, sphere
 of radius 3 396 190 m) and the HiRISE orthoimage of that ground as web-map tiles (TMS
@@ -50,7 +50,7 @@ The azimuth agrees between models to 0.4 deg and with a render-free first-order
 estimate (regression of the image on the DEM gradients, 331.2 deg); the elevations are
 points on the plateau described above.
 
-Usage: ``.venv/bin/python -m studies.realimage [--out docs/img/gale_fit.png]``
+Usage: ``.venv/bin/python -m landsight.studies.realimage [--out docs/img/gale_fit.png]``
 """
 
 from __future__ import annotations
@@ -62,8 +62,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The Gale crater data folder (never copied into the repository).
@@ -206,7 +206,7 @@ def footprint_grid(grid: GeoGrid, valid: np.ndarray, margin_cells: int = 2) -> G
 # --- orthographic render ---------------------------------------------------------------------
 def ortho_sensor(tscene, window: GeoGrid, pixel_m: float | None = None):
     """A nadir orthographic Mitsuba sensor whose pixels tile ``window`` (north up)."""
-    from renderers.backend import mitsuba
+    from landsight.renderers.backend import mitsuba
 
     mi = mitsuba()
     px = window.cell_size_m if pixel_m is None else pixel_m
@@ -231,7 +231,7 @@ def ortho_sensor(tscene, window: GeoGrid, pixel_m: float | None = None):
 
 def render_ortho(tscene, sensor, spp: int = 4, seed: int = 0) -> np.ndarray:
     """Band radiance (mean of RGB) of an orthographic render, shape (rows, cols)."""
-    from renderers.backend import mitsuba
+    from landsight.renderers.backend import mitsuba
 
     mi = mitsuba()
     img = mi.render(tscene.scene, sensor=sensor, integrator=mi.load_dict({"type": "direct"}),
@@ -292,7 +292,7 @@ def load_gale(folder: Path = GALE_DIR, zoom: int = 17, downsample: int = 1) -> G
 
     ``downsample`` > 1 renders and compares on k x k blocks of cells (fast tests).
     """
-    from scenes.dem import load_dem
+    from landsight.scenes.dem import load_dem
 
     folder = Path(folder)
     terrain = load_dem(folder / "dem.tif")
@@ -312,8 +312,8 @@ def load_gale(folder: Path = GALE_DIR, zoom: int = 17, downsample: int = 1) -> G
 
 
 def _scene_for(setup: GaleSetup, model: str, sun):
-    from renderers.regolith import preset_surface
-    from renderers.scene import build_scene
+    from landsight.renderers.regolith import preset_surface
+    from landsight.renderers.scene import build_scene
 
     return build_scene(setup.terrain, sun, preset_surface("mars", model))
 
@@ -327,7 +327,7 @@ def fit_sun(setup: GaleSetup, model: str, start: tuple[float, float] | None = No
     ----------
     setup : GaleSetup
     model : str
-        Reflectance model (its Mars preset, :func:`renderers.regolith.preset_surface`).
+        Reflectance model (its Mars preset, :func:`landsight.renderers.regolith.preset_surface`).
     start : (azimuth_deg, elevation_deg), optional
         Start of the refinement; default the best point of the coarse grid.
     spp : int
@@ -340,7 +340,7 @@ def fit_sun(setup: GaleSetup, model: str, start: tuple[float, float] | None = No
     """
     from scipy.optimize import minimize
 
-    from scenes.sun import Sun
+    from landsight.scenes.sun import Sun
 
     if start is None and not coarse:
         raise InputError("start", "give a start or allow the coarse search")
@@ -370,7 +370,7 @@ def fit_sun(setup: GaleSetup, model: str, start: tuple[float, float] | None = No
 def render_at(setup: GaleSetup, model: str, azimuth_deg: float, elevation_deg: float,
               spp: int = 16) -> np.ndarray:
     """The model's orthographic render on the footprint under one sun."""
-    from scenes.sun import Sun
+    from landsight.scenes.sun import Sun
 
     tscene = _scene_for(setup, model, Sun(elevation_deg, azimuth_deg))
     return render_ortho(tscene, ortho_sensor(tscene, setup.window), spp)
@@ -429,7 +429,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="figure path (PNG)")
     ap.add_argument("--spp", type=int, default=4, help="samples per pixel of the fit renders")
     args = ap.parse_args(argv)
-    from renderers.backend import set_variant
+    from landsight.renderers.backend import set_variant
 
     set_variant()
     fits = run_example(Path(args.data), Path(args.out), args.spp)

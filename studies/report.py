@@ -1,6 +1,6 @@
 """The study report: figures of a finished study and one self-contained HTML page.
 
-``build_report(DIR)`` reads a study output folder (layout: :mod:`studies.store`,
+``build_report(DIR)`` reads a study output folder (layout: :mod:`landsight.studies.store`,
 record schema: ``record.json`` of each sample) and writes
 
 * ``DIR/report/<figure>.png`` and ``DIR/report/<figure>.csv`` (the numbers behind it),
@@ -27,7 +27,7 @@ Which figures appear depends on the sweep (the ``param.*`` columns of the manife
 * a confusion matrix per sensor (and fused per suite), summed over samples;
 * map panels of a few samples in the style of paper Figs. 3 and 11-13;
 * a 3-D view of the terrain coloured by the F-hazard with the chosen site
-  (:mod:`studies.view3d`; when it cannot render here, the page says why instead).
+  (:mod:`landsight.studies.view3d`; when it cannot render here, the page says why instead).
 
 Parameter roles: a swept numeric parameter that is not a replicate key (seeds,
 landing targets, spacecraft position) is an x axis; a swept non-numeric parameter
@@ -51,12 +51,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.classes import CLASS_EDGES, CLASS_NAMES
-from scenes.errors import InputError
-from studies import plots
-from studies.manifest import flatten
-from studies.metrics import wilson_interval
-from studies.store import RECORD_FILE, STUDY_FILE, StudyStore, atomic_write_bytes
+from landsight.core.errors import InputError
+from landsight.hazard.classes import CLASS_EDGES, CLASS_NAMES
+from landsight.studies import plots
+from landsight.studies.manifest import flatten
+from landsight.studies.metrics import wilson_interval
+from landsight.studies.store import RECORD_FILE, STUDY_FILE, StudyStore, atomic_write_bytes
 
 REPORT_DIR = "report"
 REPORT_FILE = "report.html"
@@ -697,8 +697,8 @@ def choose_descents(res: StudyResults, max_samples: int = 6) -> list[int]:
 def figure_descent_tracks(res: StudyResults, out_dir: Path, max_samples: int = 6
                           ) -> FigureItem | None:
     """The site selected at every step of the descents over the final F-hazard map."""
-    from scenes.exr import read_exr
-    from scenes.grid import GeoGrid
+    from landsight.core.exr import read_exr
+    from landsight.scenes.grid import GeoGrid
 
     idx = _descent_indices(res)
     if not idx:
@@ -951,9 +951,9 @@ def _zoom_view(grid, unknown: np.ndarray, marks: Sequence, min_share: float = 0.
 
 def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     """Paper Figs. 3 and 11-13 for one sample: image, T-hazard maps, F-hazard, truth."""
-    from hazard.maps import HazardMap
-    from scenes.exr import read_exr
-    from scenes.grid import GeoGrid
+    from landsight.core.exr import read_exr
+    from landsight.hazard.maps import HazardMap
+    from landsight.scenes.grid import GeoGrid
 
     rec = res.records[i]
     sid = rec["sample_id"]
@@ -1065,8 +1065,8 @@ def _terrain_elevation(rec: dict, sdir: Path):
     """The terrain DEM of a sample: regenerated from its config, else the lidar elevation map."""
     from pydantic import ValidationError
 
-    from studies.config import TerrainConfig
-    from studies.pipeline import make_terrain
+    from landsight.studies.config import TerrainConfig
+    from landsight.studies.pipeline import make_terrain
 
     try:
         t = make_terrain(TerrainConfig.model_validate(rec.get("config", {}).get("terrain", {})))
@@ -1077,7 +1077,7 @@ def _terrain_elevation(rec: dict, sdir: Path):
         pass  # e.g. a DEM file that has moved since the study ran
     tif = sdir / "lidar_elevation.tif"
     if tif.is_file():
-        from scenes.dem import load_dem
+        from landsight.scenes.dem import load_dem
 
         t = load_dem(tif)
         return (np.where(t.nodata_mask, np.nan, t.elevation_m), t.grid,
@@ -1092,7 +1092,7 @@ def _crop_dem_to_known(z: np.ndarray, zgrid, hgrid, unknown: np.ndarray, points:
 
     Returns ``(z, grid, cropped)``.
     """
-    from scenes.grid import GeoGrid
+    from landsight.scenes.grid import GeoGrid
 
     kb = _known_bounds(hgrid, unknown)
     if kb is None:
@@ -1116,9 +1116,9 @@ def _crop_dem_to_known(z: np.ndarray, zgrid, hgrid, unknown: np.ndarray, points:
 
 def figure_view3d(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     """The terrain in 3-D, coloured by the F-hazard, with the selected site and target."""
-    from scenes.exr import read_exr
-    from scenes.grid import GeoGrid
-    from studies.view3d import render_in_subprocess, terrain_view_data
+    from landsight.core.exr import read_exr
+    from landsight.scenes.grid import GeoGrid
+    from landsight.studies.view3d import render_in_subprocess, terrain_view_data
 
     rec = res.records[i]
     sid = rec["sample_id"]
@@ -1234,7 +1234,7 @@ def _figure_html(item: FigureItem, root: Path) -> str:
 
 def lander_footprint_m(config: dict) -> float:
     """The base plate diameter (m) of a sample's lander, from its config."""
-    from studies.config import LanderConfig
+    from landsight.studies.config import LanderConfig
 
     try:
         return LanderConfig.model_validate(config.get("lander", {})).spec().footprint_m
@@ -1244,7 +1244,7 @@ def lander_footprint_m(config: dict) -> float:
 
 def truth_description(config: dict) -> str:
     """Which truth model and lander scored a study (from its ``study.json`` config)."""
-    from studies.config import LanderConfig
+    from landsight.studies.config import LanderConfig
 
     # studies written before the contact truth have no "truth" key: they used the plane fit
     model = config.get("truth", "plane-fit")

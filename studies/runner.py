@@ -19,10 +19,16 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from scenes.errors import InputError
-from studies.config import Sample, StudyConfig, Sweep, expand_sweep
-from studies.provenance import provenance
-from studies.store import FAILED_FILE, RECORD_FILE, StudyLock, StudyStore, atomic_write_json
+from landsight.core.errors import InputError
+from landsight.studies.config import Sample, StudyConfig, Sweep, expand_sweep, load_study
+from landsight.studies.provenance import provenance
+from landsight.studies.store import (
+    FAILED_FILE,
+    RECORD_FILE,
+    StudyLock,
+    StudyStore,
+    atomic_write_json,
+)
 
 
 @dataclass(frozen=True)
@@ -57,8 +63,8 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
     dict
         ``{"sample_id", "status": "done"|"skipped"|"failed", "seconds", "error"?}``
     """
-    from renderers.backend import set_variant
-    from studies.pipeline import run_sample
+    from landsight.renderers.backend import set_variant
+    from landsight.studies.pipeline import run_sample
 
     sample = Sample.model_validate(sample_doc)
     store = StudyStore(out_dir)
@@ -146,13 +152,16 @@ def local_worker_environment():
     return dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None})
 
 
-def run_study(study: StudyConfig, out_dir: str | os.PathLike, scheduler: str | None = None,
+def run_study(study: StudyConfig | str | os.PathLike, out_dir: str | os.PathLike,
+              scheduler: str | None = None,
               workers: int | None = None, progress: bool = True,
               variant: str | None = None, wait: bool = False) -> RunSummary:
     """Run every unfinished sample of ``study`` into ``out_dir`` and write the manifest.
 
     Parameters
     ----------
+    study : StudyConfig or path
+        The study, or its TOML file (:func:`landsight.studies.config.load_study`).
     scheduler : str, optional
         Address of an existing Dask scheduler; default: a LocalCluster.
     workers : int, optional
@@ -161,9 +170,11 @@ def run_study(study: StudyConfig, out_dir: str | os.PathLike, scheduler: str | N
         Mitsuba variant for the workers (default: automatic, see renderers.backend).
     wait : bool
         Wait for another run on the same folder to finish instead of refusing
-        (:class:`studies.store.StudyLock`).
+        (:class:`landsight.studies.store.StudyLock`).
     """
     t0 = time.perf_counter()
+    if not isinstance(study, StudyConfig):
+        study = load_study(study)
     store, samples = prepare(study, out_dir)
     with StudyLock(store.root, wait=wait):
         return _run_locked(study, store, samples, scheduler, workers, progress, variant, t0)
@@ -173,7 +184,7 @@ def _run_locked(study, store, samples, scheduler, workers, progress, variant, t0
     from distributed import as_completed
     from tqdm import tqdm
 
-    from studies.manifest import write_dataset_docs, write_manifest
+    from landsight.studies.manifest import write_dataset_docs, write_manifest
 
     pending = [i for i in range(len(samples)) if not store.is_finished(samples.sample_id(i))]
     skipped = len(samples) - len(pending)
@@ -246,7 +257,7 @@ def run_study_inline(study: StudyConfig, out_dir: str | os.PathLike, threads: in
 
 
 def _inline_locked(store, samples, threads, variant, t0) -> RunSummary:
-    from studies.manifest import write_dataset_docs, write_manifest
+    from landsight.studies.manifest import write_dataset_docs, write_manifest
 
     done = skipped = failed = 0
     failures = []

@@ -20,8 +20,8 @@ import json
 import os
 from pathlib import Path
 
-from scenes.atomic import atomic_write_bytes
-from scenes.errors import InputError
+from landsight.core.atomic import atomic_write_bytes
+from landsight.core.errors import InputError
 
 STUDY_FILE = "study.json"
 RECORD_FILE = "record.json"
@@ -90,7 +90,7 @@ class StudyStore:
         """
         import shutil
 
-        from scenes.errors import InputError
+        from landsight.core.errors import InputError
 
         f = self.root / STUDY_FILE
         if not (self.root.is_dir() and f.is_file()):

@@ -11,7 +11,7 @@ Rendering is pyvista (VTK) off-screen. VTK's Linux wheels render headless throug
 EGL (``vtkEGLRenderWindow``; with Mesa's ``libEGL_mesa`` and ``libgl1-mesa-dri`` this
 is software rendering, no GPU or X server needed) or OSMesa. Because a broken GL
 stack can abort the process rather than raise, :func:`render_in_subprocess` runs
-the render in a child process (``python -m studies.view3d DATA.npz OUT.png``) and
+the render in a child process (``python -m landsight.studies.view3d DATA.npz OUT.png``) and
 turns any failure into a reason string for the report.
 """
 
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
 
-#: Colour of UNKNOWN cells (the same as :data:`studies.plots.UNKNOWN_COLOR`).
+#: Colour of UNKNOWN cells (the same as :data:`landsight.studies.plots.UNKNOWN_COLOR`).
 UNKNOWN_COLOR = (120 / 255, 40 / 255, 40 / 255)
 SITE_COLOR = "#D55E00"
 TARGET_COLOR = "#56B4E9"
@@ -224,9 +224,9 @@ def render_in_subprocess(view: TerrainView, png_path: str | Path, timeout_s: flo
     env = dict(os.environ)
     env.setdefault("PYVISTA_OFF_SCREEN", "true")
     try:
-        proc = subprocess.run([sys.executable, "-m", "studies.view3d", str(npz), str(png_path)],
-                              capture_output=True, text=True, timeout=timeout_s, env=env,
-                              cwd=str(Path(__file__).resolve().parents[1]))
+        proc = subprocess.run([sys.executable, "-m", "landsight.studies.view3d", str(npz),
+                               str(png_path)],
+                              capture_output=True, text=True, timeout=timeout_s, env=env)
     except subprocess.TimeoutExpired:
         return False, f"the 3-D render did not finish within {timeout_s:.0f} s"
     finally:
@@ -240,10 +240,10 @@ def render_in_subprocess(view: TerrainView, png_path: str | Path, timeout_s: flo
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m studies.view3d DATA.npz OUT.png``: the child process of the report."""
+    """``python -m landsight.studies.view3d DATA.npz OUT.png``: the child process of the report."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:
-        print("usage: python -m studies.view3d DATA.npz OUT.png", file=sys.stderr)
+        print("usage: python -m landsight.studies.view3d DATA.npz OUT.png", file=sys.stderr)
         return 2
     render_terrain_view(TerrainView.load_npz(args[0]), args[1])
     return 0

@@ -22,6 +22,6 @@ def real_data() -> Path:
 @pytest.fixture(scope="session")
 def variant() -> str:
     """The Mitsuba variant for this test session (set once, 2 threads)."""
-    from renderers.backend import set_variant
+    from landsight.renderers.backend import set_variant
 
     return set_variant(threads=2)

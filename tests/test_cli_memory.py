@@ -8,9 +8,10 @@ from collections import namedtuple
 import numpy as np
 import pytest
 
-from hazard.maps import HazardMap
-from scenes.grid import GeoGrid
-from studies.cli import main
+from landsight.core import exr
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.cli import main
 
 
 @pytest.fixture
@@ -62,12 +63,11 @@ def test_jitter_longer_than_the_image(tmp_path, capsys):
 def test_an_unwritable_out_is_one_line(tmp_path, capsys, monkeypatch):
     """A folder that cannot be written (read-only, full disk): one line, exit 2 (root
     writes anywhere, so the failure is injected where the first product is written)."""
-    import scenes.exr
 
     def refuse(path, *args, **kwargs):
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr(scenes.exr, "write_exr", refuse)
+    monkeypatch.setattr(exr, "write_exr", refuse)
     assert main(["truth", "--terrain", "flat", "--terrain-size", "32", "--out",
                  str(tmp_path / "ro")]) == 2
     err = capsys.readouterr().err.strip().splitlines()

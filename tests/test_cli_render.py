@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studies.cli import main
+from landsight.studies.cli import main
 
 SMALL = ["--terrain-size", "64", "--resolution", "24", "--spp", "1"]
 
@@ -24,7 +24,7 @@ def write_dem(path: Path, z: np.ndarray, nodata: float | None = None, cell: floa
 
 
 def test_render_writes_exactly_exr_and_png(variant, tmp_path, capsys):
-    from renderers.frame import read_frame
+    from landsight.renderers.frame import read_frame
 
     out = tmp_path / "out"
     rc = main(["render", "--terrain", "rockfield", *SMALL, "--sun-elevation", "25",
@@ -39,7 +39,7 @@ def test_render_writes_exactly_exr_and_png(variant, tmp_path, capsys):
 
 
 def test_render_dem_range_at_nadir_equals_altitude(variant, tmp_path, capsys):
-    from renderers.frame import read_frame
+    from landsight.renderers.frame import read_frame
 
     dem = write_dem(tmp_path / "plane.tif", np.full((40, 40), 5.0))
     out = tmp_path / "o"
@@ -86,7 +86,7 @@ def test_demo_names_its_folder_on_the_last_line(variant, tmp_path, capsys, monke
 
 
 def test_demo_shadow_shrinks_as_the_sun_rises(variant, tmp_path, capsys):
-    from renderers.frame import read_frame
+    from landsight.renderers.frame import read_frame
 
     out = tmp_path / "d"
     assert main(["demo", "--terrain-size", "96", "--resolution", "48", "--spp", "1",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from studies.cli import main
+from landsight.studies.cli import main
 
 SMALL = ["--terrain", "cliff", "--terrain-size", "64", "--resolution", "24", "--spp", "2"]
 
@@ -13,7 +13,7 @@ SMALL = ["--terrain", "cliff", "--terrain-size", "64", "--resolution", "24", "--
 def test_render_with_hapke_disc_noise_auto_exposure_and_psf(variant, tmp_path, capsys):
     import OpenEXR
 
-    from renderers.frame import read_frame
+    from landsight.renderers.frame import read_frame
 
     out = tmp_path / "out"
     rc = main(["render", *SMALL, "--reflectance", "hapke", "--regolith-preset", "mars",
@@ -38,7 +38,7 @@ def test_render_with_hapke_disc_noise_auto_exposure_and_psf(variant, tmp_path, c
 
 
 def test_fixed_exposure_and_lambert_default(variant, tmp_path, capsys):
-    from renderers.frame import read_frame
+    from landsight.renderers.frame import read_frame
 
     out = tmp_path / "o"
     assert main(["render", *SMALL, "--exposure", "0.02", "--out", str(out)]) == 0

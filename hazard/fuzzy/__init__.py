@@ -2,8 +2,8 @@
 exact defuzzification (Howard & Seraji 2004, sections II-B, II-C and eq. 5).
 """
 
-from hazard.fuzzy.defuzz import peak_area_average
-from hazard.fuzzy.membership import (
+from landsight.hazard.fuzzy.defuzz import peak_area_average
+from landsight.hazard.fuzzy.membership import (
     Gaussian,
     LeftShoulder,
     Membership,
@@ -14,8 +14,8 @@ from hazard.fuzzy.membership import (
     Triangle,
     membership_from_dict,
 )
-from hazard.fuzzy.rules import Inference, Rule, RuleBase
-from hazard.fuzzy.variables import FuzzyVariable
+from landsight.hazard.fuzzy.rules import Inference, Rule, RuleBase
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 __all__ = [
     "FuzzyVariable",

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hazard.fuzzy.membership import Membership, PiecewiseLinear
-from hazard.fuzzy.variables import FuzzyVariable
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.membership import Membership, PiecewiseLinear
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 IMPLICATIONS = ("min", "product")
 AGGREGATIONS = ("max", "sum")

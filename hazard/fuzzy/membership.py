@@ -4,7 +4,7 @@ The paper draws its fuzzy sets but leaves their shapes open, so every set is dat
 a frozen dataclass with vectorised evaluation, its peak (point of maximum
 membership; the centre of a plateau) and its closed-form area. Piecewise-linear
 sets also expose their breakpoints as a polyline, which the inference engine uses
-to compute the exact centroid of an aggregated output (see :mod:`hazard.fuzzy.defuzz`).
+to compute the exact centroid of an aggregated output (see :mod:`landsight.hazard.fuzzy.defuzz`).
 
 Conventions
 -----------
@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 Range = tuple[float, float]
 

@@ -54,7 +54,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hazard.fuzzy.defuzz import (
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.defuzz import (
     AGGREGATIONS,
     DEFUZZIFIERS,
     IMPLICATIONS,
@@ -64,8 +65,7 @@ from hazard.fuzzy.defuzz import (
     peak_area_average,
     polyline_mean_of_maxima,
 )
-from hazard.fuzzy.variables import FuzzyVariable
-from scenes.errors import InputError
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 AND_OPS = ("min", "product")
 #: Default number of cells inferred at once (memory ~ 1 KB per cell of a chunk; small

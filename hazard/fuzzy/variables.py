@@ -14,13 +14,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hazard.fuzzy.membership import (
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.membership import (
     Membership,
     PiecewiseLinear,
     Shoulder,
     membership_from_dict,
 )
-from scenes.errors import InputError
 
 
 @dataclass(frozen=True, eq=False)

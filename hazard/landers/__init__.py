@@ -1,1 +1,1 @@
-"""Shipped lander presets (TOML), read by :func:`hazard.lander.load_lander`."""
+"""Shipped lander presets (TOML), read by :func:`landsight.hazard.lander.load_lander`."""

@@ -1,1 +1,1 @@
-"""Rule-base data files (TOML) shipped with landsight; see :mod:`hazard.rulebases`."""
+"""Rule-base data files (TOML) shipped with landsight; see :mod:`landsight.hazard.rulebases`."""

@@ -2,7 +2,7 @@
 
 Each sub-command lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func(args) -> int``.
-Bad input raises :class:`scenes.errors.InputError`; it is reported here as one
+Bad input raises :class:`landsight.core.errors.InputError`; it is reported here as one
 line naming the option and what is allowed, with exit code 2.
 """
 
@@ -12,7 +12,7 @@ import argparse
 import importlib
 import sys
 
-from scenes.errors import InputError
+from landsight.core.errors import InputError
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMAND_MODULES = ("render", "demo", "truth", "hazard", "scan", "fuse", "select", "run",
@@ -33,9 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         try:
-            module = importlib.import_module(f"studies.cli.{name}")
+            module = importlib.import_module(f"landsight.studies.cli.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"studies.cli.{name}":
+            if exc.name == f"landsight.studies.cli.{name}":
                 continue  # command not built yet
             raise
         module.register(sub)
@@ -47,7 +47,7 @@ def _check_threads(args) -> None:
     threads = getattr(args, "threads", None)
     if threads is None:
         return
-    from studies.cli.options import integer
+    from landsight.studies.cli.options import integer
 
     integer(threads, "--threads", 1)
     if args.command == "run":

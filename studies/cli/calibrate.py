@@ -1,6 +1,6 @@
 """``landsight calibrate``: fit the Table I set shapes against the lander-contact truth.
 
-Runs :mod:`studies.calibrate`: scans the calibration suite of procedural terrains, fits
+Runs :mod:`landsight.studies.calibrate`: scans the calibration suite of procedural terrains, fits
 the lidar/radar set breakpoints (precision of the landable calls first, then recall),
 validates the result and the paper-reading sets on the held-out suite through the real
 engine, and writes the rule base to ``--out`` with the method, the suites, the
@@ -11,7 +11,7 @@ objective and the held-out scores in its header. The shipped
         --held-out-dem ../shared/data/real/mars_gale_1m/dem.tif
 
 ``--rules camera`` fits the camera's eq. 1 sets the same way on rendered frames
-(:mod:`studies.calibrate_camera`; the shipped ``hazard/rules/camera.toml``)::
+(:mod:`landsight.studies.calibrate_camera`; the shipped ``hazard/rules/camera.toml``)::
 
     landsight calibrate --rules camera --out hazard/rules/camera.toml
 
@@ -29,9 +29,9 @@ import argparse
 import json
 from pathlib import Path
 
-from scenes.atomic import atomic_write_bytes
-from scenes.errors import InputError
-from studies.cli.options import add_lander_options, lander_from_args
+from landsight.core.atomic import atomic_write_bytes
+from landsight.core.errors import InputError
+from landsight.studies.cli.options import add_lander_options, lander_from_args
 
 
 def register(subparsers) -> None:
@@ -53,7 +53,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from studies.calibrate import comparison_lines, targets_met
+    from landsight.studies.calibrate import comparison_lines, targets_met
 
     lander = lander_from_args(args)
     out = Path(args.out)
@@ -68,7 +68,7 @@ def run(args) -> int:
             raise InputError("--held-out-dem", f"{d} does not exist")
     if args.rules == "camera":
         return _camera(args, out, lander)
-    from studies.calibrate import run_calibration
+    from landsight.studies.calibrate import run_calibration
 
     text, f, v_cal, v_paper, held = run_calibration(args.held_out_dem, quick=args.quick,
                                                     lander=lander, progress=True)
@@ -85,7 +85,7 @@ def run(args) -> int:
 
 
 def _camera(args, out: Path, lander) -> int:
-    from studies.calibrate_camera import run_camera_calibration
+    from landsight.studies.calibrate_camera import run_camera_calibration
 
     if args.held_out_dem:
         raise InputError("--held-out-dem", "the camera calibration renders procedural "

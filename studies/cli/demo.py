@@ -1,6 +1,6 @@
 """``landsight demo``: the default terrain under three suns, frames plus a contact sheet.
 
-Renders the built-in default terrain (:func:`scenes.procedural.generate`, 512 x 512
+Renders the built-in default terrain (:func:`landsight.scenes.procedural.generate`, 512 x 512
 cells of 0.5 m by default) at sun elevations 10, 30 and 60 degrees with the camera of
 ``landsight render`` (nadir over the terrain centre, footprint 95 % of the terrain),
 512 x 512 pixels at 16 samples per pixel by default - sized to finish in seconds on
@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from studies.cli.render import (
+from landsight.studies.cli.render import (
     add_scene_options,
     camera_pose,
     check_out_dir,
@@ -53,7 +53,7 @@ def contact_sheet(frames: list, elevations: list[float], path: Path) -> Path:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from renderers.frame import preview_8bit
+    from landsight.renderers.frame import preview_8bit
 
     fig, axes = plt.subplots(len(frames), 3, figsize=(10.5, 3.3 * len(frames)),
                              squeeze=False, constrained_layout=True)
@@ -87,8 +87,8 @@ def _run(args: argparse.Namespace) -> int:
     terrain = load_terrain(req)
     pose = camera_pose(req, terrain)
     setup_backend(req)
-    from renderers.camera import render_frame
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import render_frame
+    from landsight.renderers.scene import build_scene
 
     bar.update()
     bar.set_postfix_str(steps[1])

@@ -1,13 +1,13 @@
 """``landsight fuse``: fuse the sensors' T-hazard maps of one frame.
 
 Input files: in every ``DIR`` given, each ``*.exr`` whose landsight header has a
-``grid`` and a ``sensor`` (as :meth:`hazard.maps.HazardMap.write` records them, e.g.
+``grid`` and a ``sensor`` (as :meth:`landsight.hazard.maps.HazardMap.write` records them, e.g.
 ``camera.hazard.exr``, ``lidar.hazard.exr``, ``radar.hazard.exr``) is one sensor's map;
 files whose sensor is ``fused``, ``truth`` or ``unknown`` and files without a grid (raw
 frames, scans) are skipped. Two maps of the same sensor are an error.
 
 A map is on the ground (world grid) unless its metadata says ``"frame": "image"``; an
-image-space map then needs ``"sensor_pose"`` (a :class:`scenes.pose.Pose` dict) and
+image-space map then needs ``"sensor_pose"`` (a :class:`landsight.scenes.pose.Pose` dict) and
 ``"intrinsics"`` (``fov_deg``, ``rows``, ``cols``) in its metadata, and is projected onto
 the ground plane the active sensors measured (median of their ``elevation_m`` layers),
 or else ``sensor_pose.z_m - altitude``.
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 SKIPPED_SENSORS = ("fused", "truth", "unknown", "")
 
@@ -67,7 +67,7 @@ def register(subparsers) -> None:
 
 def find_maps(dirs) -> list[Path]:
     """The sensor hazard map files in ``dirs`` (see the module docstring)."""
-    from scenes.exr import read_exr
+    from landsight.core.exr import read_exr
 
     found = []
     for d in dirs:
@@ -107,11 +107,11 @@ def _check_overlap(maps) -> None:
 
 
 def run(args) -> int:
-    from fusion.certainty import rule_set_name
-    from fusion.pipeline import fuse_sensors
-    from fusion.sensors import SensorIntrinsics, SensorMapInput
-    from hazard.maps import HazardMap
-    from scenes.pose import Pose
+    from landsight.fusion.certainty import rule_set_name
+    from landsight.fusion.pipeline import fuse_sensors
+    from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+    from landsight.hazard.maps import HazardMap
+    from landsight.scenes.pose import Pose
 
     altitude = (None if args.altitude is None else
                 require_range("--altitude", args.altitude, 0.0, None, low_inclusive=False))
@@ -169,7 +169,7 @@ def run(args) -> int:
     if not args.allow_disjoint:
         _check_overlap(ground_maps)
     if cell is not None and ground_maps:
-        from studies.cli.options import require_memory
+        from landsight.studies.cli.options import require_memory
 
         b = np.array([m.grid.bounds for _, m in ground_maps])
         w, h = b[:, 2].max() - b[:, 0].min(), b[:, 3].max() - b[:, 1].min()

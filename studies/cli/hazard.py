@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
-from studies.cli.options import add_lander_options, lander_from_args
+from landsight.core.errors import InputError, require_range
+from landsight.studies.cli.options import add_lander_options, lander_from_args
 
 PLAIN_IMAGE_SUFFIXES = (".png", ".pgm", ".ppm", ".pnm", ".jpg", ".jpeg", ".bmp")
 
@@ -74,7 +74,7 @@ def _to_gray(data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def read_image(path: Path, dem_grid):
     """The image as ``(gray, unknown, grid)``: its own GeoTIFF grid, or the DEM's extent."""
-    from scenes.grid import GeoGrid
+    from landsight.scenes.grid import GeoGrid
 
     if not path.is_file():
         raise InputError("--image", f"{path} does not exist")
@@ -130,12 +130,16 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    from fusion.resample import resample_map
-    from hazard.maps import HazardMap
-    from hazard.rulebases import load_rule_base
-    from hazard.thazard import active_sensor_hazard, camera_hazard, default_intensity_scale
-    from scenes.dem import load_dem
-    from scenes.exr import write_exr
+    from landsight.core.exr import write_exr
+    from landsight.fusion.resample import resample_map
+    from landsight.hazard.maps import HazardMap
+    from landsight.hazard.rulebases import load_rule_base
+    from landsight.hazard.thazard import (
+        active_sensor_hazard,
+        camera_hazard,
+        default_intensity_scale,
+    )
+    from landsight.scenes.dem import load_dem
 
     lander = lander_from_args(args)
     window = (None if args.window is None else

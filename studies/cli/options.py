@@ -1,6 +1,6 @@
 """Checks of command-line option values, shared by the sub-commands.
 
-Each returns the parsed value or raises :class:`scenes.errors.InputError` naming the
+Each returns the parsed value or raises :class:`landsight.core.errors.InputError` naming the
 option and the allowed range (the CLI prints it as one line and exits with code 2).
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenes.errors import InputError, require_range
+from landsight.core.errors import InputError, require_range
 
 
 def number(value, option: str, low=None, high=None, low_inclusive=True,
@@ -34,8 +34,9 @@ def integer(value, option: str, low: int, high: int | None = None) -> int:
 
 
 def add_lander_options(parser, headings: bool = True) -> None:
-    """The lander options shared by ``truth`` and ``hazard`` (see :mod:`hazard.lander`)."""
-    from hazard.lander import available_landers
+    """The lander options shared by ``truth`` and ``hazard`` (see
+    :mod:`landsight.hazard.lander`)."""
+    from landsight.hazard.lander import available_landers
 
     g = parser.add_argument_group("lander (a preset, then any value given here)")
     g.add_argument("--lander", default=None, metavar="PRESET|TOML",
@@ -62,8 +63,8 @@ def add_lander_options(parser, headings: bool = True) -> None:
 
 
 def lander_from_args(args):
-    """The :class:`hazard.lander.LanderSpec` the lander options describe."""
-    from hazard.lander import LanderSpec, load_lander
+    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe."""
+    from landsight.hazard.lander import LanderSpec, load_lander
 
     fields = {}
     if args.plate_diameter is not None:

@@ -1,13 +1,13 @@
 """``landsight render``: one camera frame of a terrain, as DIR/camera.exr and DIR/camera.png.
 
-The terrain is procedural (``--terrain``, :func:`scenes.procedural.generate`) or a real
-DEM (``--dem``, :func:`scenes.dem.load_dem`). The camera sits above the centre of the
+The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
+DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The camera sits above the centre of the
 terrain grid, ``--altitude`` metres above the terrain's median elevation. Without
 ``--altitude`` the height is chosen so that a nadir footprint spans 95 % of the
 terrain's shorter side: the default image is all terrain (a project choice).
 
 Radiometric fidelity (``render`` only): ``--reflectance`` picks the surface model
-(Lambert or the regolith models of :mod:`renderers.regolith`, with ``--regolith-preset``
+(Lambert or the regolith models of :mod:`landsight.renderers.regolith`, with ``--regolith-preset``
 for the documented Moon/Mars parameter sets and ``--reflectance-param KEY=VALUE`` for
 single parameters), ``--sun-disc`` renders the sun as a disc (penumbrae; the EXR gains a
 ``shadow_fraction`` channel), and the sensor chain takes detector noise (``--noise`` and
@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
+from landsight.core.errors import InputError
+from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
 
 #: Terrain kinds of ``--terrain`` (scenes.procedural.TERRAIN_KINDS).
 TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
@@ -200,7 +200,7 @@ def _param_value(text: str):
 def parse_surface(args: argparse.Namespace):
     """The Surface of ``--reflectance``, ``--regolith-preset``, ``--reflectance-param``,
     ``--albedo`` (defaults where an option is absent, as for ``demo``)."""
-    from renderers.regolith import make_surface
+    from landsight.renderers.regolith import make_surface
 
     model = getattr(args, "reflectance", "lambert")
     if model not in REFLECTANCES:
@@ -225,10 +225,10 @@ def parse_surface(args: argparse.Namespace):
 
 def parse_sensor_chain(args: argparse.Namespace):
     """``(sensor, noise, exposure, optics)`` of the detector/exposure/optics options."""
-    from renderers.exposure import ExposureControl
-    from renderers.noise import NoiseModel
-    from renderers.optics import PSF_KINDS, JitterModel, Optics
-    from renderers.sensor_model import SensorModel
+    from landsight.renderers.exposure import ExposureControl
+    from landsight.renderers.noise import NoiseModel
+    from landsight.renderers.optics import PSF_KINDS, JitterModel, Optics
+    from landsight.renderers.sensor_model import SensorModel
 
     sensor, exposure = SensorModel(), ExposureControl()
     if getattr(args, "exposure", None) is not None:
@@ -281,9 +281,14 @@ def parse_request(args: argparse.Namespace, sun_elevation_deg: float | None = No
 
     ``sun_elevation_deg`` replaces ``--sun-elevation`` (the demo sets its own).
     """
-    from renderers.camera import DEFAULT_IFOV_MRAD, INTEGRATORS, CameraModel, RenderSettings
-    from scenes.pose import Attitude
-    from scenes.sun import Sun
+    from landsight.renderers.camera import (
+        DEFAULT_IFOV_MRAD,
+        INTEGRATORS,
+        CameraModel,
+        RenderSettings,
+    )
+    from landsight.scenes.pose import Attitude
+    from landsight.scenes.sun import Sun
 
     if args.terrain is not None and args.dem is not None:
         raise InputError("--terrain", "give either --terrain or --dem, not both")
@@ -335,7 +340,7 @@ def parse_request(args: argparse.Namespace, sun_elevation_deg: float | None = No
     if optics is not None and optics.jitter is not None:
         # the blur kernel spans the line of sight's travel over the exposure, in pixels
         j = optics.jitter
-        from renderers.sensor_model import SensorModel
+        from landsight.renderers.sensor_model import SensorModel
 
         exposure_s = (sensor or SensorModel()).exposure_s  # auto exposure starts there too
         travel_px = (j.rate_mrad_s + 3.0 * j.rms_rate_mrad_s) * exposure_s / camera.ifov_mrad
@@ -364,7 +369,7 @@ def check_out_dir(out: str) -> Path:
 
 def load_terrain(req: SceneRequest):
     """The terrain of a request (procedural or DEM); raises InputError on bad input."""
-    from scenes.source import load_terrain as terrain_from
+    from landsight.scenes.source import load_terrain as terrain_from
 
     return terrain_from(req.terrain_kind, req.dem, seed=req.seed, size_cells=req.terrain_size,
                         cell_size_m=req.cell_size_m)
@@ -372,7 +377,7 @@ def load_terrain(req: SceneRequest):
 
 def setup_backend(req: SceneRequest) -> str:
     """Set the Mitsuba variant (a backend that cannot run here is bad ``--variant`` input)."""
-    from renderers.backend import BackendError, set_variant
+    from landsight.renderers.backend import BackendError, set_variant
 
     try:
         return set_variant(req.variant, threads=req.threads)
@@ -384,8 +389,8 @@ def setup_backend(req: SceneRequest) -> str:
 
 def camera_pose(req: SceneRequest, terrain):
     """Camera over the grid centre, ``altitude`` above the median valid elevation."""
-    from renderers.camera import nadir_altitude_for_footprint
-    from scenes.pose import Pose
+    from landsight.renderers.camera import nadir_altitude_for_footprint
+    from landsight.scenes.pose import Pose
 
     cx, cy = terrain.grid.center_m
     z_ref = float(np.median(terrain.elevation_m[terrain.valid_mask]))
@@ -398,7 +403,7 @@ def camera_pose(req: SceneRequest, terrain):
 
 def write_outputs(frame, out: Path, stem: str = "camera") -> tuple[Path, Path]:
     """Write ``out/<stem>.exr`` and ``out/<stem>.png`` (creating ``out``)."""
-    from renderers.frame import write_frame, write_preview_png
+    from landsight.renderers.frame import write_frame, write_preview_png
 
     out.mkdir(parents=True, exist_ok=True)
     return write_frame(frame, out / f"{stem}.exr"), write_preview_png(frame, out / f"{stem}.png")
@@ -410,8 +415,8 @@ def _run(args: argparse.Namespace) -> int:
     terrain = load_terrain(req)
     pose = camera_pose(req, terrain)
     setup_backend(req)
-    from renderers.camera import render_frame
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import render_frame
+    from landsight.renderers.scene import build_scene
 
     tscene = build_scene(terrain, req.sun, req.surface)
     frame = render_frame(tscene, req.camera, pose, sensor=req.sensor, settings=req.settings,

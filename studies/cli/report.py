@@ -18,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from studies.report import build_report
+    from landsight.studies.report import build_report
 
     path = build_report(args.dir, max_panels=args.max_panels, view3d=not args.no_3d)
     print(path.resolve())

@@ -31,7 +31,7 @@ def _check_scheduler(address: str) -> None:
     """A Dask address (``tcp://HOST:PORT``, ``HOST:PORT``...), checked before any work."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
-    from scenes.errors import InputError
+    from landsight.core.errors import InputError
 
     try:
         scheme, loc = parse_address(address)
@@ -43,23 +43,23 @@ def _check_scheduler(address: str) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from scenes.errors import InputError
-    from studies.config import load_study
-    from studies.runner import run_study
+    from landsight.core.errors import InputError
+    from landsight.studies.config import load_study
+    from landsight.studies.runner import run_study
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", f"must be >= 1, got {args.workers}")
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     if args.variant is not None:
-        from renderers.backend import KNOWN_VARIANTS
+        from landsight.renderers.backend import KNOWN_VARIANTS
 
         if args.variant not in KNOWN_VARIANTS:
             raise InputError("--variant", f"must be one of {', '.join(KNOWN_VARIANTS)}, "
                                           f"got {args.variant!r}")
     study = load_study(args.study)
     if args.replace:
-        from studies.store import StudyStore
+        from landsight.studies.store import StudyStore
 
         if StudyStore(args.out).remove_other_study(study.hash()):
             print(f"removed the other study in {args.out}")

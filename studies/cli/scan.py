@@ -1,14 +1,14 @@
 """``landsight scan lidar|radar``: one range scan of a terrain and its elevation map.
 
-Writes ``DIR/lidar.exr`` or ``DIR/radar.exr`` (the :mod:`renderers.scan` product) and
-``DIR/elevation.tif`` (the scan's points gridded by :mod:`hazard.elevation_map`; a
+Writes ``DIR/lidar.exr`` or ``DIR/radar.exr`` (the :mod:`landsight.renderers.scan` product) and
+``DIR/elevation.tif`` (the scan's points gridded by :mod:`landsight.hazard.elevation_map`; a
 float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed.
 
-The terrain is procedural (``--terrain``, :func:`scenes.procedural.generate`) or a real
-DEM (``--dem``, :func:`scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
+The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
+DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
 above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre).
 Defaults are METHOD.md Table II where it has a value, else this project's choices (see
-:mod:`renderers.lidar`, :mod:`renderers.radar`).
+:mod:`landsight.renderers.lidar`, :mod:`landsight.renderers.radar`).
 
 Every option is checked before anything is written: bad input is one line on stderr
 naming the option and its allowed range, exit code 2, and ``--out`` is not created. An
@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
+from landsight.core.errors import InputError
+from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
 
 TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 SENSORS = ("lidar", "radar")
@@ -157,9 +157,9 @@ class ScanRequest:
 
 def parse_request(args: argparse.Namespace) -> ScanRequest:
     """Check every option; touches neither the disk nor Mitsuba."""
-    from renderers.lidar import LidarModel
-    from renderers.radar import RadarModel
-    from scenes.pose import Attitude
+    from landsight.renderers.lidar import LidarModel
+    from landsight.renderers.radar import RadarModel
+    from landsight.scenes.pose import Attitude
 
     sensor = args.sensor
     if args.terrain is not None and args.dem is not None:
@@ -224,14 +224,14 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
 
 
 def _terrain(req: ScanRequest):
-    from scenes.source import load_terrain
+    from landsight.scenes.source import load_terrain
 
     return load_terrain(req.terrain_kind, req.dem, seed=req.terrain_seed,
                         size_cells=req.terrain_size, cell_size_m=req.terrain_cell_m)
 
 
 def _backend(req: ScanRequest) -> str:
-    from renderers.backend import BackendError, set_variant
+    from landsight.renderers.backend import BackendError, set_variant
 
     try:
         return set_variant(req.variant, threads=req.threads)
@@ -240,12 +240,12 @@ def _backend(req: ScanRequest) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from hazard.elevation_map import grid_covering, grid_points, write_geotiff
-    from renderers.lidar import scan_lidar
-    from renderers.radar import scan_radar
-    from renderers.scan import write_scan
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
+    from landsight.hazard.elevation_map import grid_covering, grid_points, write_geotiff
+    from landsight.renderers.lidar import scan_lidar
+    from landsight.renderers.radar import scan_radar
+    from landsight.renderers.scan import write_scan
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
 
     req = parse_request(args)
     terrain = _terrain(req)

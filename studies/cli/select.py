@@ -1,10 +1,10 @@
 """``landsight select``: choose a landing site on a hazard or fused map.
 
-Reads a ``hazard.exr`` (a T-hazard map written by :meth:`hazard.maps.HazardMap.write`,
+Reads a ``hazard.exr`` (a T-hazard map written by :meth:`landsight.hazard.maps.HazardMap.write`,
 value channel ``T``; certainty is then 1 wherever the map is known) or a ``fused.exr``
-(channels ``H``, ``B``, ``unknown``, :meth:`fusion.fuse.FusedMap.write`) and applies
-:func:`fusion.site.select_site` (footprint-aware, the default) or, with ``--paper``,
-the paper's cell rule :func:`fusion.site.select_site_paper`.
+(channels ``H``, ``B``, ``unknown``, :meth:`landsight.fusion.fuse.FusedMap.write`) and applies
+:func:`landsight.fusion.site.select_site` (footprint-aware, the default) or, with ``--paper``,
+the paper's cell rule :func:`landsight.fusion.site.select_site_paper`.
 
 The last line of stdout is one JSON object: the site with at least ``x``, ``y``
 (metres, in the map's georeferenced frame), ``hazard``, ``certainty``, ``divert_m``,
@@ -22,9 +22,9 @@ import json
 
 import numpy as np
 
-from hazard.classes import SITE_MARGIN, SITE_THRESHOLD
-from scenes.errors import InputError, require_range
-from studies.cli.options import number
+from landsight.core.errors import InputError, require_range
+from landsight.hazard.classes import SITE_MARGIN, SITE_THRESHOLD
+from landsight.studies.cli.options import number
 
 
 def register(subparsers) -> None:
@@ -62,9 +62,9 @@ def register(subparsers) -> None:
 
 def load_map(path: str):
     """``(HazardMap, certainty or None)`` from a fused.exr or a hazard.exr."""
-    from fusion.fuse import FusedMap
-    from hazard.maps import HazardMap
-    from scenes.exr import read_exr
+    from landsight.core.exr import read_exr
+    from landsight.fusion.fuse import FusedMap
+    from landsight.hazard.maps import HazardMap
 
     channels, meta = read_exr(path)
     if "grid" not in meta:
@@ -79,7 +79,7 @@ def load_map(path: str):
 
 
 def run(args) -> int:
-    from fusion.site import NoSiteError, select_site, select_site_paper
+    from landsight.fusion.site import NoSiteError, select_site, select_site_paper
 
     tx = number(args.target_x, "--target-x")
     ty = number(args.target_y, "--target-y")

@@ -1,11 +1,11 @@
 """``landsight truth``: the lander-contact ground truth of a DEM.
 
-Every cell of the DEM is taken as the lander's centre (:mod:`hazard.contact`): the
+Every cell of the DEM is taken as the lander's centre (:mod:`landsight.hazard.contact`): the
 footpads rest on the highest terrain under them, the lander tilts by the plane through
 the pads that carry it, and the cell is unsafe where the tilt exceeds the tilt limit or
 terrain under the base plate rises above the belly clearance, for every heading sampled
 (or the one given with ``--yaw``). ``--model plane-fit`` gives the earlier plane-fit
-truth instead (:mod:`hazard.truth`).
+truth instead (:mod:`landsight.hazard.truth`).
 
 Output, in ``--out`` (created):
 
@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import InputError
-from studies.cli.options import (
+from landsight.core.errors import InputError
+from landsight.studies.cli.options import (
     TRUTH_BYTES_PER_CELL,
     add_lander_options,
     integer,
@@ -71,7 +71,7 @@ def register(subparsers) -> None:
 
 
 def _terrain(args):
-    from scenes.source import load_terrain
+    from landsight.scenes.source import load_terrain
 
     if (args.dem is None) == (args.terrain is None):
         raise InputError("--dem", "give exactly one of --dem PATH or --terrain KIND")
@@ -92,9 +92,9 @@ def _terrain(args):
 
 
 def run(args) -> int:
-    from hazard.truth import TRUTH_LAYERS, ground_truth
-    from scenes.dem import save_geotiff
-    from scenes.exr import write_exr
+    from landsight.core.exr import write_exr
+    from landsight.hazard.truth import TRUTH_LAYERS, ground_truth
+    from landsight.scenes.dem import save_geotiff
 
     lander = lander_from_args(args)
     out = Path(args.out)

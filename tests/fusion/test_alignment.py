@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.alignment import (
+from landsight.core.errors import InputError
+from landsight.fusion.alignment import (
     align,
     boresight_centroid,
     centroid_offset_nadir,
@@ -17,11 +18,10 @@ from fusion.alignment import (
     place_image_map,
     place_nadir,
 )
-from fusion.sensors import SensorIntrinsics, SensorMapInput
-from hazard.maps import HazardMap
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Attitude, Mount, Pose
+from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Mount, Pose
 
 H = 500.0  # spacecraft height above the ground plane z = 0
 
@@ -180,7 +180,7 @@ def test_align_rejects_bad_configuration():
 
 
 def test_homography_warp_equals_explicit_projection():
-    from fusion.alignment import _project_points, project_image_array
+    from landsight.fusion.alignment import _project_points, project_image_array
 
     rng = np.random.default_rng(11)
     v = rng.uniform(0, 255, (20, 24))

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.certainty import (
+from landsight.core.errors import InputError
+from landsight.fusion.certainty import (
     available_rule_sets,
     certainty_factor,
     certainty_inputs,
@@ -13,7 +14,6 @@ from fusion.certainty import (
     local_incidence_deg,
     rule_set_name,
 )
-from scenes.errors import InputError
 
 # Output sets of fusion/rules/*.toml, by hand: peaks and areas of the triangles
 # LOW (0, 0.1, 0.5), MEDIUM (0.1, 0.5, 0.9), HIGH (0.5, 1, 1).

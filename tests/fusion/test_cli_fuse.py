@@ -7,11 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from fusion.fuse import FusedMap
-from hazard.maps import HazardMap
-from scenes.exr import read_exr
-from scenes.grid import GeoGrid
-from studies.cli import main
+from landsight.core.exr import read_exr
+from landsight.fusion.fuse import FusedMap
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.cli import main
 
 # Altitude 100 m is fully NEAR: beta camera 1 (HIGH), lidar 0.5 (MEDIUM), radar 0.1 (LOW).
 B_C, B_L, B_R = 1.0, 0.5, 0.1
@@ -30,7 +30,7 @@ def write_frame(d, lidar_unknown_quadrant=True):
         d / "radar.hazard.exr")
     # Not sensor maps: a truth map and a raw frame without a grid are skipped.
     HazardMap(np.zeros((2, 2)), np.zeros((2, 2), bool), coarse, "truth").write(d / "truth.exr")
-    from scenes.exr import write_exr
+    from landsight.core.exr import write_exr
 
     write_exr(d / "camera.exr", {"R": np.zeros((4, 4))}, {"pose": {}})
 

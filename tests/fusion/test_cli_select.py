@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from fusion.fuse import fuse_maps
-from hazard.maps import HazardMap
-from scenes.grid import GeoGrid
-from studies.cli import main
+from landsight.fusion.fuse import fuse_maps
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.cli import main
 
 
 def _last_json(capsys):
@@ -84,7 +84,7 @@ def test_select_bad_input_exits_2(tmp_path, capsys):
 
 
 def test_far_target_and_fused_map_without_certainty_exit_2(tmp_path, capsys):
-    from scenes.exr import write_exr
+    from landsight.core.exr import write_exr
 
     grid = GeoGrid(0.0, 10.0, 1.0, 10, 10)
     path = HazardMap(np.full((10, 10), 255.0), np.zeros((10, 10), bool), grid).write(

@@ -5,11 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.contributions import ContributionTable
-from fusion.fuse import fuse_hazard
-from hazard.fuzzy.membership import Gaussian, LeftShoulder, RightShoulder, Trapezoid, Triangle
-from hazard.fuzzy.variables import FuzzyVariable
-from hazard.scale import hazard_output_variable
+from landsight.fusion.contributions import ContributionTable
+from landsight.fusion.fuse import fuse_hazard
+from landsight.hazard.fuzzy.membership import (
+    Gaussian,
+    LeftShoulder,
+    RightShoulder,
+    Trapezoid,
+    Triangle,
+)
+from landsight.hazard.fuzzy.variables import FuzzyVariable
+from landsight.hazard.scale import hazard_output_variable
 
 
 def direct(variable, h, form):

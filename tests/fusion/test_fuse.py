@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.fuse import FusedMap, fuse_hazard, fuse_maps, fused_certainty
-from hazard.maps import HazardMap
-from scenes.errors import InputError
-from scenes.exr import read_exr
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.core.exr import read_exr
+from landsight.fusion.fuse import FusedMap, fuse_hazard, fuse_maps, fused_certainty
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
 
 # Peaks and areas of the METHOD.md section 2 triangles, written out by hand.
 P = {"UNSAFE": 0.0, "VERY-RISKY": 85.0, "RISKY": 170.0, "SAFE": 255.0}

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.pipeline import fuse_sensors
-from fusion.sensors import SensorIntrinsics, SensorMapInput
-from hazard.maps import HazardMap
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
+from landsight.fusion.pipeline import fuse_sensors
+from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
 
 # A fourth sensor (an infrared camera, the paper's "future research") with its own rule set.
 IR_RULES = """

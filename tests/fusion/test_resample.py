@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fusion.resample import resample_array, resample_map
-from hazard.maps import HazardMap
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.fusion.resample import resample_array, resample_map
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
 
 
 def test_area_downsample_ignores_unknown_sources():

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from fusion.site import NoSiteError, select_site, select_site_paper
-from hazard.maps import HazardMap
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.fusion.site import NoSiteError, select_site, select_site_paper
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
 
 
 def brute_force(h, unknown, b, grid, tx, ty, footprint, min_b, max_divert, thr, step):
@@ -189,8 +189,8 @@ def test_best_reachable_site_when_none_qualifies():
 def test_no_knife_edge_at_the_threshold():
     """Cells every sensor calls fully SAFE clear the default threshold in both eq. 5 forms
     by the stated margin, and 1e-4 changes to H and B choose the same site."""
-    from fusion.fuse import fuse_hazard
-    from hazard.classes import SITE_MARGIN, SITE_THRESHOLD, fully_safe_fused_values
+    from landsight.fusion.fuse import fuse_hazard
+    from landsight.hazard.classes import SITE_MARGIN, SITE_THRESHOLD, fully_safe_fused_values
 
     t_safe = (170.0 + 255.0 + 255.0) / 3.0
     for form in ("literal", "general"):

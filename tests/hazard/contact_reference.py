@@ -1,8 +1,8 @@
-"""Brute-force lander-contact reference, written separately from :mod:`hazard.contact`.
+"""Brute-force lander-contact reference, written separately from :mod:`landsight.hazard.contact`.
 
 Plain Python loops over cells, headings, pads and plate cells, with the geometry
 spelled out (trigonometry, cross products, a 3x3 solve per plane). It implements the
-model as the module docstring of :mod:`hazard.contact` states it and shares no code
+model as the module docstring of :mod:`landsight.hazard.contact` states it and shares no code
 with it, so the two agreeing is evidence that the fast one does what it says.
 """
 

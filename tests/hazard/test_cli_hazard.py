@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from scenes.dem import save_geotiff
-from scenes.exr import read_exr
-from scenes.grid import GeoGrid
-from studies.cli import main
+from landsight.core.exr import read_exr
+from landsight.scenes.dem import save_geotiff
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.cli import main
 
 SAFE_ONLY = 680.0 / 3.0
 UNSAFE_ONLY = 85.0 / 3.0

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import rasterio
 
-from scenes.dem import save_geotiff
-from scenes.exr import read_exr
-from scenes.grid import GeoGrid
-from studies.cli import main
+from landsight.core.exr import read_exr
+from landsight.scenes.dem import save_geotiff
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.cli import main
 
 CRS = "EPSG:32633"
 

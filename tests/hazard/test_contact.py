@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from hazard.contact import contact_geometry, disc_offsets, lander_contact
-from hazard.lander import LanderSpec
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.contact import contact_geometry, disc_offsets, lander_contact
+from landsight.hazard.lander import LanderSpec
 from tests.hazard.contact_reference import reference_contact
 
 # --- against the brute force --------------------------------------------------------------
@@ -172,8 +172,8 @@ def test_far_bad_value_changes_nothing_near():
                                                ("craters", 0.2), ("rockfield", 0.2)])
 def test_yaw_sampling_converged(kind, cell_size_m):
     """Doubling the default heading samples changes at most 0.5 % of the verdicts."""
-    from hazard.truth import surface_with_rock_peaks
-    from scenes.procedural import generate
+    from landsight.hazard.truth import surface_with_rock_peaks
+    from landsight.scenes.procedural import generate
 
     terrain = generate(kind, seed=2, size_cells=int(32 / cell_size_m),
                        cell_size_m=cell_size_m)

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazard.elevation_map import (
+from landsight.core.errors import InputError
+from landsight.hazard.elevation_map import (
     ElevationMap,
     grid_covering,
     grid_points,
     read_geotiff,
     write_geotiff,
 )
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.scenes.grid import GeoGrid
 
 
 def _brute(x, y, z, grid, reducer):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazard.image_roughness import intensity_std
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.image_roughness import intensity_std
 
 
 def _brute(img, n, m, unknown):

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from hazard.lander import LanderSpec, available_landers, load_lander
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.lander import LanderSpec, available_landers, load_lander
 
 
 def test_presets_are_public_landers_with_sources():

@@ -7,7 +7,8 @@ import pytest
 import skfuzzy as fuzz
 from scipy.integrate import quad
 
-from hazard.fuzzy.membership import (
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy.membership import (
     Gaussian,
     LeftShoulder,
     RightShoulder,
@@ -16,8 +17,7 @@ from hazard.fuzzy.membership import (
     Triangle,
     membership_from_dict,
 )
-from hazard.fuzzy.variables import FuzzyVariable
-from scenes.errors import InputError
+from landsight.hazard.fuzzy.variables import FuzzyVariable
 
 X = np.linspace(-20.0, 280.0, 30001)
 

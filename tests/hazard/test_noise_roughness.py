@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from hazard.noise_roughness import (
+from landsight.core.errors import InputError
+from landsight.hazard.noise_roughness import (
     cell_noise_m,
     noise_level_k,
     roughness_beyond_noise,
 )
-from hazard.terrain_features import terrain_features
-from scenes.errors import InputError
+from landsight.hazard.terrain_features import terrain_features
 
 
 def test_level_is_the_normal_quantile_of_the_window():

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from skfuzzy import control as ctrl
 
-from hazard.fuzzy import (
+from landsight.core.errors import InputError
+from landsight.hazard.fuzzy import (
     FuzzyVariable,
     LeftShoulder,
     RightShoulder,
@@ -16,10 +17,9 @@ from hazard.fuzzy import (
     Triangle,
     peak_area_average,
 )
-from hazard.lander import LanderSpec
-from hazard.rulebases import available_rule_bases, load_rule_base
-from hazard.scale import HAZARD_SETS, hazard_output_variable
-from scenes.errors import InputError
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.rulebases import available_rule_bases, load_rule_base
+from landsight.hazard.scale import HAZARD_SETS, hazard_output_variable
 
 # scikit-fuzzy 0.5 calls np.maximum with 3 positional arguments
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -286,7 +286,7 @@ def test_one_input_table_matches_the_exact_centroid_and_skfuzzy():
     """Large one-input maps go through the interpolated table (hazard.fuzzy.rules): it
     stays within TABLE_TOLERANCE of the exact closed form, cell by cell, UNKNOWN and
     no-rule cells included, and agrees with scikit-fuzzy like the exact path."""
-    from hazard.fuzzy import rules as rules_mod
+    from landsight.hazard.fuzzy import rules as rules_mod
 
     rb = load_rule_base("camera", intensity_scale=200.0)
     rng = np.random.default_rng(5)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazard.terrain_features import terrain_features, window_cells
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.hazard.terrain_features import terrain_features, window_cells
 
 
 def _brute(z, unknown, s, n, min_fraction=0.25):
@@ -75,7 +75,7 @@ def test_random_dem_full_windows_fast_path_matches_lstsq():
 
 @pytest.mark.parametrize("name,window", [("mars_gale_1m", 5), ("moon_shoemaker_5m", 3)])
 def test_real_dems_match_lstsq(real_data, name, window):
-    from scenes.dem import load_dem
+    from landsight.scenes.dem import load_dem
 
     t = load_dem(real_data / name / "dem.tif")
     z = t.elevation_m[100:148, 120:168]

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazard.lander import LanderSpec
-from hazard.maps import HazardMap
-from hazard.thazard import active_sensor_hazard, camera_hazard
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.maps import HazardMap
+from landsight.hazard.thazard import active_sensor_hazard, camera_hazard
+from landsight.scenes.grid import GeoGrid
 
 SAFE_ONLY = 680.0 / 3.0  # centroid of the full SAFE triangle (170, 255, 255)
 UNSAFE_ONLY = 85.0 / 3.0  # centroid of the full UNSAFE triangle (0, 0, 85)

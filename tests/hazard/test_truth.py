@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hazard.lander import LanderSpec
-from hazard.truth import ground_truth, max_rock_height_under_footprint
-from scenes.grid import GeoGrid
-from scenes.terrain import ROCK_DTYPE, Terrain
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.truth import ground_truth, max_rock_height_under_footprint
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import ROCK_DTYPE, Terrain
 
 
 def _plane(grid, slope_deg):

@@ -10,14 +10,19 @@ from pathlib import Path
 
 import pytest
 
-from renderers.backend import MIN_LLVM_MAJOR, choose_variant, find_libllvm, llvm_major_from_name
+from landsight.renderers.backend import (
+    MIN_LLVM_MAJOR,
+    choose_variant,
+    find_libllvm,
+    llvm_major_from_name,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 LLVM15 = Path("/usr/lib/x86_64-linux-gnu/libLLVM-15.so")
 SIGABRT_EXIT = 134
 
 RENDER_TINY = textwrap.dedent("""
-    from renderers.backend import set_variant
+    from landsight.renderers.backend import set_variant
     v = set_variant()
     import mitsuba as mi
     import numpy as np
@@ -84,7 +89,7 @@ def test_unversioned_link_to_libllvm15_is_rejected(tmp_path, monkeypatch):
 @pytest.mark.skipif(not LLVM15.exists(), reason=f"{LLVM15} not on this machine")
 def test_probe_of_libllvm15_survives_in_the_parent():
     """The probe renders in a child; LLVM 15 kills only the child (exit 134 there)."""
-    from renderers.backend import probe_llvm
+    from landsight.renderers.backend import probe_llvm
 
     probe_llvm.cache_clear()
     assert probe_llvm(str(LLVM15)) is False

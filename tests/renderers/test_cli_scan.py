@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from studies.cli import main
+from landsight.studies.cli import main
 
 SMALL = ["--terrain-size", "64", "--terrain-cell-size", "0.5"]
 
 
 def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
-    from hazard.elevation_map import read_geotiff
-    from renderers.scan import CHANNELS, read_scan
-    from scenes.exr import read_exr
-    from scenes.procedural import generate
+    from landsight.core.exr import read_exr
+    from landsight.hazard.elevation_map import read_geotiff
+    from landsight.renderers.scan import CHANNELS, read_scan
+    from landsight.scenes.procedural import generate
 
     out = tmp_path / "run"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "30", "--beams",
@@ -39,7 +39,7 @@ def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
 
 
 def test_radar_scan_defaults(variant, tmp_path):
-    from renderers.scan import read_scan
+    from landsight.renderers.scan import read_scan
 
     out = tmp_path / "r"
     rc = main(["scan", "radar", "--terrain", "rockfield", "--terrain-size", "256",
@@ -85,8 +85,8 @@ def test_missing_dem_exits_2(tmp_path, capsys):
 
 
 def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, capsys):
-    from hazard.elevation_map import read_geotiff
-    from renderers.scan import read_scan
+    from landsight.hazard.elevation_map import read_geotiff
+    from landsight.renderers.scan import read_scan
 
     out = tmp_path / "high"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "2000",
@@ -99,7 +99,7 @@ def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, caps
 
 
 def test_attitude_seeing_no_ground_gives_unknown_map(variant, tmp_path, capsys):
-    from hazard.elevation_map import read_geotiff
+    from landsight.hazard.elevation_map import read_geotiff
 
     out = tmp_path / "sky"
     rc = main(["scan", "radar", "--terrain", "flat", *SMALL, "--pitch", "150",

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderers.exposure import ExposureControl, auto_exposure_s, exposed_sensor
-from renderers.sensor_model import SensorModel
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.renderers.exposure import ExposureControl, auto_exposure_s, exposed_sensor
+from landsight.renderers.sensor_model import SensorModel
 
 
 def test_auto_exposure_puts_the_percentile_on_target():
@@ -41,12 +41,12 @@ def test_limits_black_frames_and_fixed_mode():
 
 
 def test_low_sun_frame_is_usable_with_auto_exposure(variant):
-    from renderers.camera import CameraModel, RenderSettings, render_frame
-    from renderers.noise import NoiseModel
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from scenes.procedural import generate
-    from scenes.sun import Sun
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.noise import NoiseModel
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.scenes.procedural import generate
+    from landsight.scenes.sun import Sun
 
     terrain = generate("default", seed=3, size_cells=64, cell_size_m=0.5)
     tscene = build_scene(terrain, Sun(5.0, 120.0))

@@ -6,11 +6,11 @@ import numpy as np
 import OpenEXR
 import pytest
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
-from scenes.sun import Sun
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
+from landsight.scenes.sun import Sun
+from landsight.scenes.terrain import Terrain
 
 EXPECTED_CHANNELS = {"R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z",
                      "incidence_deg", "shadow", "label", "valid"}
@@ -18,8 +18,8 @@ EXPECTED_CHANNELS = {"R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "
 
 @pytest.fixture(scope="module")
 def frame(variant):
-    from renderers.camera import CameraModel, RenderSettings, render_frame
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.scene import build_scene
 
     n = 48
     z = np.zeros((n, n), np.float32)
@@ -36,7 +36,7 @@ def frame(variant):
 
 
 def test_round_trip_is_bit_exact(frame, tmp_path):
-    from renderers.frame import read_frame, write_frame
+    from landsight.renderers.frame import read_frame, write_frame
 
     assert frame.shadow.any() and (~frame.valid).any() and (frame.label == 1_000_000).any()
     path = write_frame(frame, tmp_path / "camera.exr")
@@ -49,7 +49,7 @@ def test_round_trip_is_bit_exact(frame, tmp_path):
 
 
 def test_channels_and_header_as_seen_by_openexr(frame, tmp_path):
-    from renderers.frame import write_frame
+    from landsight.renderers.frame import write_frame
 
     path = write_frame(frame, tmp_path / "f.exr")
     with OpenEXR.File(str(path), separate_channels=True) as f:
@@ -83,7 +83,7 @@ def test_frame_equality_sees_a_one_bit_change(frame):
 def test_preview_png(frame, tmp_path):
     import cv2
 
-    from renderers.frame import write_preview_png
+    from landsight.renderers.frame import write_preview_png
 
     path = write_preview_png(frame, tmp_path / "camera.png")
     img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
@@ -95,8 +95,8 @@ def test_preview_png(frame, tmp_path):
 
 
 def test_reading_bad_files_raises_input_error(tmp_path):
-    from renderers.frame import read_frame
-    from scenes.exr import write_exr
+    from landsight.core.exr import write_exr
+    from landsight.renderers.frame import read_frame
 
     with pytest.raises(InputError):
         read_frame(tmp_path / "missing.exr")

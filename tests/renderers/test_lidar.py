@@ -7,18 +7,18 @@ import warnings
 import numpy as np
 import pytest
 
-from hazard.elevation_map import elevation_from_scan, grid_points
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Attitude, Mount, Pose
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.hazard.elevation_map import elevation_from_scan, grid_points
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Mount, Pose
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 IDEAL = {"noise_m": 0.0, "range_resolution_m": 0.0}
 
 
 def _scene(z_of_xy, n: int, cell: float, surface=None):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     g = GeoGrid.centered(n, n, cell)
     x, y = g.meshgrid()
@@ -42,7 +42,7 @@ def _off_nadir(ax, ay):
 
 
 def test_flat_plane_range_is_h_over_cos_theta(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     h = 100.0
     ts = _flat()
@@ -75,7 +75,7 @@ def test_flat_plane_range_is_h_over_cos_theta(variant):
 
 
 def test_range_noise_and_quantisation(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     h = 50.0
     ts = _flat()
@@ -102,7 +102,7 @@ def test_range_noise_and_quantisation(variant):
 @pytest.mark.parametrize(("slope_deg", "along", "attitude"),
                          [(20.0, "x", Attitude()), (12.0, "y", Attitude(4.0, -3.0, 30.0))])
 def test_tilted_plane_slope_recovered(variant, slope_deg, along, attitude):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     k = np.tan(np.radians(slope_deg))
     ts = _scene(lambda x, y: k * (x if along == "x" else y), 128, 0.5)
@@ -118,7 +118,7 @@ def test_tilted_plane_slope_recovered(variant, slope_deg, along, attitude):
 
 
 def test_divergence_smears_a_step_edge_over_the_footprint(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     h, step, div_mrad = 100.0, 0.5, 20.0
     ts = _scene(lambda x, y: np.where(x > 0, step, 0.0), 160, 0.05)
@@ -162,7 +162,7 @@ def test_divergence_smears_a_step_edge_over_the_footprint(variant):
 
 
 def test_range_window_cuts_off(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _scene(lambda x, y: np.zeros_like(x), 64, 64.0)  # 4 km flat plane
     with pytest.warns(RuntimeWarning, match="no beam returned"):
@@ -184,7 +184,7 @@ def test_range_window_cuts_off(variant):
 
 
 def test_grazing_incidence_dropout(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _scene(lambda x, y: np.zeros_like(x), 64, 16.0)  # 1 km flat plane
     h, roll = 10.0, 75.0
@@ -205,7 +205,7 @@ def test_grazing_incidence_dropout(variant):
 
 
 def test_seeded_determinism_and_attitude_jitter(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _flat()
     h = 60.0
@@ -229,7 +229,7 @@ def test_seeded_determinism_and_attitude_jitter(variant):
 
 
 def test_mount_offset_and_tilt_follow_paper_eq_3(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _flat(n=64, cell=1.0)
     h, ox, tilt = 40.0, 2.0, 10.0
@@ -242,7 +242,7 @@ def test_mount_offset_and_tilt_follow_paper_eq_3(variant):
 
 
 def test_albedo_map_scales_intensity(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     g = GeoGrid.centered(64, 64, 0.5)
     albedo = np.where(g.meshgrid()[0] < 0, 0.1, 0.4).astype(np.float32)
@@ -257,8 +257,8 @@ def test_albedo_map_scales_intensity(variant):
 
 
 def test_dem_holes_give_no_return(variant):
-    from renderers.lidar import LidarModel, scan_lidar
-    from renderers.scene import build_scene
+    from landsight.renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.scene import build_scene
 
     g = GeoGrid.centered(64, 64, 0.5)
     hole = np.zeros(g.shape, bool)
@@ -273,7 +273,7 @@ def test_dem_holes_give_no_return(variant):
 
 
 def test_no_ground_in_view_gives_all_unknown_map(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _flat()
     with pytest.warns(RuntimeWarning, match="no beam returned"):
@@ -292,7 +292,7 @@ def test_no_ground_in_view_gives_all_unknown_map(variant):
     {"jitter_deg": -1.0}, {"rows": 2.5}, {"cols": 5000},
 ])
 def test_bad_model_raises_input_error(bad):
-    from renderers.lidar import LidarModel
+    from landsight.renderers.lidar import LidarModel
 
     with pytest.raises(InputError) as err:
         LidarModel(**bad)
@@ -300,7 +300,7 @@ def test_bad_model_raises_input_error(bad):
 
 
 def test_default_field_of_view_must_stay_below_170_deg():
-    from renderers.lidar import LidarModel
+    from landsight.renderers.lidar import LidarModel
 
     # 3000 beams x 1 mrad = 171.9 deg
     with pytest.raises(InputError) as err:
@@ -310,7 +310,7 @@ def test_default_field_of_view_must_stay_below_170_deg():
 
 
 def test_bad_seed_and_pattern(variant):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _flat(n=8)
     with warnings.catch_warnings():

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderers.mesh import MeshFrame, export_mesh, mesh_arrays
-from scenes.grid import GeoGrid
-from scenes.terrain import Terrain
+from landsight.renderers.mesh import MeshFrame, export_mesh, mesh_arrays
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import Terrain
 
 
 def terrain(rows=6, cols=5, cell=2.0, nodata=None, z=None):
@@ -68,8 +68,8 @@ def test_export_loads_back_in_trimesh(tmp_path, suffix):
 
 
 def test_mitsuba_mesh_bbox_and_albedo_attribute(variant):
-    from renderers.mesh import terrain_mesh
-    from renderers.reflectance import ALBEDO_ATTRIBUTE
+    from landsight.renderers.mesh import terrain_mesh
+    from landsight.renderers.reflectance import ALBEDO_ATTRIBUTE
 
     t = terrain()
     mesh = terrain_mesh(t, MeshFrame(), vertex_albedo=np.full((6, 5), 0.5, np.float32))

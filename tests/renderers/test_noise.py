@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderers.noise import NoiseModel, fixed_pattern, noisy_dn
-from renderers.sensor_model import SensorModel
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.renderers.noise import NoiseModel, fixed_pattern, noisy_dn
+from landsight.renderers.sensor_model import SensorModel
 
 SHAPE = (256, 256)
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.special import j0, j1
 
-from renderers.optics import (
+from landsight.core.errors import InputError
+from landsight.renderers.optics import (
     J1_ZERO,
     JitterModel,
     Optics,
@@ -18,7 +19,6 @@ from renderers.optics import (
     jitter_kernel,
     line_of_sight_path,
 )
-from scenes.errors import InputError
 
 
 def centred_moments(k):

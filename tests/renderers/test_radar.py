@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
+from landsight.scenes.terrain import Terrain
 
 IDEAL = {"noise_m": 0.0, "range_resolution_m": 0.0}
 
 
 def _plane_scene(n=64, cell=32.0, slope_x=0.0):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     g = GeoGrid.centered(n, n, cell)
     x, _ = g.meshgrid()
@@ -44,7 +44,7 @@ def _brute_force(d_beam, h, bw_deg, factor, thr_rel, n_psi=300, n_phi=360):
 
 
 def test_flat_plane_matches_brute_force_integration(variant):
-    from renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.radar import RadarModel, scan_radar
 
     h = 1000.0
     ts = _plane_scene()
@@ -64,7 +64,7 @@ def test_flat_plane_matches_brute_force_integration(variant):
 
 
 def test_tilted_plane_large_scale_slope(variant):
-    from renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.radar import RadarModel, scan_radar
 
     slope = 10.0
     ts = _plane_scene(slope_x=np.tan(np.radians(slope)))
@@ -76,7 +76,7 @@ def test_tilted_plane_large_scale_slope(variant):
 
 
 def test_range_window(variant):
-    from renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.radar import RadarModel, scan_radar
 
     ts = _plane_scene(n=64, cell=512.0)  # 32 km plane
     with pytest.warns(RuntimeWarning, match="no beam returned"):
@@ -90,7 +90,7 @@ def test_range_window(variant):
 
 
 def test_seeded_noise(variant):
-    from renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.radar import RadarModel, scan_radar
 
     ts = _plane_scene()
     m = RadarModel(subrays=256, range_resolution_m=0.0)
@@ -110,7 +110,7 @@ def test_seeded_noise(variant):
     {"range_mode": "peak"}, {"footprint_factor": 0.0}, {"min_range_m": -1.0},
 ])
 def test_bad_model_raises_input_error(bad):
-    from renderers.radar import RadarModel
+    from landsight.renderers.radar import RadarModel
 
     with pytest.raises(InputError) as err:
         RadarModel(**bad)
@@ -118,7 +118,7 @@ def test_bad_model_raises_input_error(bad):
 
 
 def test_defaults_follow_method_table_ii():
-    from renderers.radar import RadarModel
+    from landsight.renderers.radar import RadarModel
 
     m = RadarModel()
     assert (m.rows, m.cols, m.beamwidth_deg) == (8, 8, 4.4)

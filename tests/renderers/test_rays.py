@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenes.grid import GeoGrid
-from scenes.pose import Attitude, Pose
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Pose
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -29,7 +29,7 @@ def _wavy_terrain(n=96, cell=0.5):
 
 
 def _scene(terrain, albedo_map=None):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     return build_scene(terrain, surface=Surface(albedo_map=albedo_map))
 
@@ -37,8 +37,8 @@ def _scene(terrain, albedo_map=None):
 def test_face_normals_are_the_mesh_triangle_normals(variant):
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"face normal table is a JIT-variant path, not {variant}")
-    from renderers.mesh import mesh_arrays
-    from renderers.rays import face_normals
+    from landsight.renderers.mesh import mesh_arrays
+    from landsight.renderers.rays import face_normals
 
     terrain = _wavy_terrain(24)
     ts = _scene(terrain)
@@ -57,7 +57,7 @@ def test_face_normals_are_the_mesh_triangle_normals(variant):
 def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, reduction):
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"JIT kernel only, not {variant}")
-    from renderers.rays import _cast_jit, flash_tangents, subray_pattern
+    from landsight.renderers.rays import _cast_jit, flash_tangents, subray_pattern
 
     rng = np.random.default_rng(3)
     terrain = _wavy_terrain()
@@ -77,7 +77,7 @@ def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, reductio
 
 @pytest.mark.parametrize("reduction", ["first", "last", "strongest", "mean", "leading_edge"])
 def test_jit_kernel_matches_numpy_per_ray_model(variant, reduction):
-    from renderers.rays import _cast_numpy, cast_beams, flash_tangents, subray_pattern
+    from landsight.renderers.rays import _cast_numpy, cast_beams, flash_tangents, subray_pattern
 
     rng = np.random.default_rng(4)
     terrain = _wavy_terrain()
@@ -101,14 +101,14 @@ def test_jit_kernel_matches_numpy_per_ray_model(variant, reduction):
 _SCALAR_SCRIPT = r"""
 import json, sys
 import numpy as np
-from renderers.backend import set_variant
+from landsight.renderers.backend import set_variant
 variant = set_variant()
-from renderers.lidar import LidarModel, scan_lidar
-from renderers.radar import RadarModel, scan_radar
-from renderers.scene import build_scene
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
-from scenes.terrain import Terrain
+from landsight.renderers.lidar import LidarModel, scan_lidar
+from landsight.renderers.radar import RadarModel, scan_radar
+from landsight.renderers.scene import build_scene
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
+from landsight.scenes.terrain import Terrain
 ideal = {"noise_m": 0.0, "range_resolution_m": 0.0}
 g = GeoGrid.centered(16, 16, 2.0)
 ts = build_scene(Terrain(np.zeros((16, 16), np.float32), g))
@@ -146,8 +146,8 @@ def test_scalar_variant_scans_through_per_ray_intersections(variant):
     cos_t = 1.0 / np.sqrt(1 + tr**2 + tu**2)
     np.testing.assert_allclose(lid["intensity"], 0.25 * cos_t / (h / cos_t) ** 2, rtol=1e-4)
     # the radar: the same model in the JIT kernel of this process (a peer implementation)
-    from renderers.radar import RadarModel, scan_radar
-    from renderers.scene import build_scene
+    from landsight.renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.scene import build_scene
 
     ts2 = build_scene(Terrain(np.zeros((16, 16), np.float32), GeoGrid.centered(16, 16, 40.0)))
     rad = scan_radar(ts2, Pose(0.0, 0.0, 300.0),
@@ -164,7 +164,12 @@ def test_sensor_frame_subrays_rotate_into_the_world_construction(variant):
     directions the numpy path builds in the world (Pose.directions + beam_bases)."""
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"device arrays of a JIT variant, not {variant}")
-    from renderers.rays import beam_bases, flash_tangents, sensor_subray_directions, subray_pattern
+    from landsight.renderers.rays import (
+        beam_bases,
+        flash_tangents,
+        sensor_subray_directions,
+        subray_pattern,
+    )
 
     ts = _scene(_wavy_terrain(16))
     tr, tu = flash_tangents(5, 7, 30.0, 20.0)
@@ -185,4 +190,4 @@ def test_sensor_frame_subrays_rotate_into_the_world_construction(variant):
                                              float(np.sign(np.linalg.det(rot))))
     for k in range(2, 8):
         sensor_subray_directions(ts, tr, tu, subray_pattern(k, 0.02, np.cos)[0])
-    assert len(ts.extra["renderers.rays.sensor_subrays"]) <= 4
+    assert len(ts.extra["landsight.renderers.rays.sensor_subrays"]) <= 4

@@ -13,11 +13,11 @@ import math
 import numpy as np
 import pytest
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.sun import Sun
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 # (incidence, emission, relative azimuth) in degrees; azimuth 0 puts the viewer on the
 # sun's side (small phase angles), 180 opposite.
@@ -92,7 +92,7 @@ def flat():
 
 def radiance_along(tscene, e_deg, view_az_deg):
     """Radiance seen by a one-ray radiancemeter at emission e, azimuth az (spp 1)."""
-    from renderers.backend import mitsuba
+    from landsight.renderers.backend import mitsuba
 
     mi = mitsuba()
     e, az = math.radians(e_deg), math.radians(view_az_deg)
@@ -130,7 +130,7 @@ CASES = {
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_flat_plane_matches_closed_form(variant, flat, case):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     surface, ref = CASES[case]
     irradiance = 100.0
@@ -144,7 +144,7 @@ def test_flat_plane_matches_closed_form(variant, flat, case):
 
 def test_lambert_limits(variant, flat):
     """lunar-Lambert with L = 0 is Lambert; the registry's Lambert is albedo / pi."""
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     for surface in (Surface("lunar-lambert", 0.3, params={"L": 0.0}), Surface("lambert", 0.3)):
         tscene = build_scene(flat, Sun(50.0, 90.0, 10.0), surface)
@@ -155,8 +155,8 @@ def test_lambert_limits(variant, flat):
 
 # --- the BSDF evaluated directly: energy and sampling -------------------------------------
 def bsdf_of(surface):
-    from renderers.backend import mitsuba
-    from renderers.reflectance import bsdf_dict
+    from landsight.renderers.backend import mitsuba
+    from landsight.renderers.reflectance import bsdf_dict
 
     return mitsuba().load_dict(bsdf_dict(surface))
 
@@ -187,7 +187,7 @@ def hemisphere_grid(n=64):
 
 def hemispherical_albedo(bsdf, incidence_deg):
     """Directional-hemispherical albedo: integral of f cos(e) over the view hemisphere."""
-    from renderers.backend import mitsuba
+    from landsight.renderers.backend import mitsuba
 
     mi = mitsuba()
     views, wts = hemisphere_grid()
@@ -233,8 +233,8 @@ def test_energy_never_above_one_on_parameter_grid(variant):
 def test_sampling_is_consistent_and_bounded_at_grazing_angles(variant):
     import drjit as dr
 
-    from renderers.backend import mitsuba
-    from renderers.regolith import UNIFORM_FRACTION
+    from landsight.renderers.backend import mitsuba
+    from landsight.renderers.regolith import UNIFORM_FRACTION
 
     mi = mitsuba()
     a = 0.25
@@ -268,7 +268,7 @@ def test_sampling_is_consistent_and_bounded_at_grazing_angles(variant):
 
 # --- registry, parameters, presets ---------------------------------------------------------
 def test_registry_and_input_checks(variant):
-    from renderers.reflectance import available_reflectances, bsdf_dict
+    from landsight.renderers.reflectance import available_reflectances, bsdf_dict
 
     assert set(available_reflectances()) >= {"lambert", "lommel-seeliger", "lunar-lambert",
                                              "hapke"}
@@ -285,7 +285,7 @@ def test_registry_and_input_checks(variant):
 
 
 def test_presets_are_physical(variant):
-    from renderers.regolith import preset_surface
+    from landsight.renderers.regolith import preset_surface
 
     for body in ("moon", "mars"):
         for model in ("lambert", "lommel-seeliger", "lunar-lambert", "hapke"):
@@ -297,10 +297,10 @@ def test_presets_are_physical(variant):
 
 
 def test_terrain_frame_with_every_model_and_an_albedo_map(variant):
-    from renderers.camera import CameraModel, RenderSettings, render_radiance
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
-    from scenes.procedural import generate
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
+    from landsight.scenes.procedural import generate
 
     terrain = generate("default", seed=2, size_cells=48, cell_size_m=0.5)
     amap = np.linspace(0.05, 0.2, terrain.grid.rows * terrain.grid.cols,

@@ -7,18 +7,18 @@ import warnings
 import numpy as np
 import pytest
 
-from renderers.scan import CHANNELS, RangeScan, read_scan, write_scan
-from scenes.errors import InputError
-from scenes.exr import read_exr, write_exr
-from scenes.grid import GeoGrid
-from scenes.pose import Attitude, Pose
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.core.exr import read_exr, write_exr
+from landsight.renderers.scan import CHANNELS, RangeScan, read_scan, write_scan
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Pose
+from landsight.scenes.terrain import Terrain
 
 FIELDS = ("range_m", "valid", "x_m", "y_m", "z_m", "intensity", "tan_right", "tan_up")
 
 
 def _scene(origin_x=0.0, origin_y=0.0, n=48, cell=0.5):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     g = GeoGrid.centered(n, n, cell, origin_x, origin_y)
     x, y = g.meshgrid()
@@ -38,7 +38,7 @@ def _assert_same(a: RangeScan, b: RangeScan) -> None:
 
 
 def test_lidar_exr_round_trip_is_bit_exact(variant, tmp_path):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _scene()
     # wide enough that the outer beams leave the terrain: some invalid beams
@@ -59,7 +59,7 @@ def test_lidar_exr_round_trip_is_bit_exact(variant, tmp_path):
 
 
 def test_radar_custom_pattern_at_planetary_coordinates(variant, tmp_path):
-    from renderers.radar import RadarModel, scan_radar
+    from landsight.renderers.radar import RadarModel, scan_radar
 
     x0, y0 = 3.2e6, -1.1e6  # float32 would lose ~0.25 m here without the offset
     ts = _scene(x0, y0, n=64, cell=40.0)
@@ -77,7 +77,7 @@ def test_radar_custom_pattern_at_planetary_coordinates(variant, tmp_path):
 
 
 def test_all_invalid_scan_round_trips(variant, tmp_path):
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _scene()
     with warnings.catch_warnings():
@@ -115,7 +115,7 @@ def test_scan_frame_products_are_already_canonical(variant, origin):
     valid, float32-snapped points), here with beams that miss the terrain too."""
     import dataclasses
 
-    from renderers.lidar import LidarModel, scan_lidar
+    from landsight.renderers.lidar import LidarModel, scan_lidar
 
     ts = _scene(*origin)
     scan = scan_lidar(ts, Pose(origin[0] + 6.0, origin[1], 30.0, Attitude(0.0, 25.0, 0.0)),

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.pose import Pose
-from scenes.sun import Sun
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Pose
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,7 +27,7 @@ def flat(n=64, cell=1.0, z=2.0, nodata=None):
 
 
 def test_ray_intersect_flat_plane(variant):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     ts = build_scene(flat())
     rng = np.random.default_rng(1)
@@ -44,7 +44,7 @@ def test_ray_intersect_flat_plane(variant):
 
 
 def test_nodata_hole_is_missed_and_large_coordinates_keep_precision(variant):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     nodata = np.zeros((16, 16), bool)
     nodata[7:9, 7:9] = True
@@ -60,7 +60,7 @@ def test_nodata_hole_is_missed_and_large_coordinates_keep_precision(variant):
 
 
 def test_ray_test_sees_the_plane_only_from_below(variant):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     ts = build_scene(flat())
     o = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 2.01], [0.0, 0.0, 1.0]])
@@ -70,8 +70,8 @@ def test_ray_test_sees_the_plane_only_from_below(variant):
 
 
 def test_set_sun_matches_a_rebuilt_scene(variant):
-    from renderers.camera import CameraModel, RenderSettings, render_radiance
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.scene import build_scene
 
     rng = np.random.default_rng(2)
     t = Terrain(rng.normal(0, 0.5, (48, 48)).astype(np.float32), GeoGrid.centered(48, 48, 0.5))
@@ -84,9 +84,9 @@ def test_set_sun_matches_a_rebuilt_scene(variant):
 
 
 def test_albedo_map_halves_match_closed_form(variant):
-    from renderers.camera import CameraModel, RenderSettings, trace_ground_truth
-    from renderers.camera import render_radiance as render
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import CameraModel, RenderSettings, trace_ground_truth
+    from landsight.renderers.camera import render_radiance as render
+    from landsight.renderers.scene import build_scene
 
     n = 64
     grid = GeoGrid.centered(n, n, 1.0)
@@ -102,15 +102,15 @@ def test_albedo_map_halves_match_closed_form(variant):
 
 
 def test_albedo_map_shape_is_checked(variant):
-    from renderers.scene import build_scene
+    from landsight.renderers.scene import build_scene
 
     with pytest.raises(InputError):
         build_scene(flat(16), Sun(), Surface(albedo_map=np.zeros((4, 4))))
 
 
 def test_sky_term_adds_its_irradiance(variant):
-    from renderers.camera import CameraModel, RenderSettings, render_radiance
-    from renderers.scene import build_scene
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.scene import build_scene
 
     e, f, el, a = 400.0, 0.1, 40.0, 0.3
     ts = build_scene(flat(512, z=0.0), Sun(el, 0.0, e, sky_fraction=f), Surface(albedo=a))
@@ -122,9 +122,9 @@ def test_sky_term_adds_its_irradiance(variant):
 
 
 def test_reflectance_registry(variant, monkeypatch):
-    from renderers import reflectance
-    from renderers.camera import CameraModel, RenderSettings, render_radiance
-    from renderers.scene import build_scene
+    from landsight.renderers import reflectance
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.scene import build_scene
 
     assert reflectance.available_reflectances() == ("hapke", "lambert", "lommel-seeliger",
                                                     "lunar-lambert")
@@ -146,14 +146,14 @@ def test_2048_dem_builds_and_renders_within_4_gb():
     code = textwrap.dedent("""
         import resource
         import numpy as np
-        from renderers.backend import set_variant
+        from landsight.renderers.backend import set_variant
         set_variant(threads=2)
-        from renderers.camera import CameraModel, RenderSettings, render_frame
-        from renderers.scene import build_scene
-        from scenes.grid import GeoGrid
-        from scenes.pose import Pose
-        from scenes.sun import Sun
-        from scenes.terrain import Terrain
+        from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+        from landsight.renderers.scene import build_scene
+        from landsight.scenes.grid import GeoGrid
+        from landsight.scenes.pose import Pose
+        from landsight.scenes.sun import Sun
+        from landsight.scenes.terrain import Terrain
         n = 2048
         yy, xx = np.mgrid[0:n, 0:n]
         z = (np.sin(xx / 37.0) * np.cos(yy / 23.0) * 3.0).astype(np.float32)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderers.sensor_model import SensorModel, radiance_to_dn
-from scenes.errors import InputError
+from landsight.core.errors import InputError
+from landsight.renderers.sensor_model import SensorModel, radiance_to_dn
 
 
 def test_dn_is_rounded_gain_exposure_radiance():

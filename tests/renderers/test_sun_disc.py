@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from scenes.grid import GeoGrid
-from scenes.sun import Sun
-from scenes.surface import Surface
-from scenes.terrain import Terrain
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import Surface
+from landsight.scenes.terrain import Terrain
 
 
 def step_terrain(height_m: float, cell_m: float = 0.25, n: int = 256) -> Terrain:
@@ -22,7 +22,7 @@ def step_terrain(height_m: float, cell_m: float = 0.25, n: int = 256) -> Terrain
 
 
 def test_disc_directions_cover_the_disc():
-    from renderers.sun_disc import disc_directions, probe_directions
+    from landsight.renderers.sun_disc import disc_directions, probe_directions
 
     sun = Sun(40.0, 30.0, distance_au=1.0)
     d = disc_directions(sun, 64)
@@ -40,8 +40,8 @@ def test_disc_directions_cover_the_disc():
 
 @pytest.mark.parametrize("el_deg, distance_au", [(15.0, 1.0), (30.0, 1.524)])
 def test_penumbra_width_behind_a_vertical_step(variant, el_deg, distance_au):
-    from renderers.scene import build_scene
-    from renderers.sun_disc import visible_fraction
+    from landsight.renderers.scene import build_scene
+    from landsight.renderers.sun_disc import visible_fraction
 
     h = 10.0
     sun = Sun(el_deg, 0.0, distance_au=distance_au, disc=True)  # sun in the north
@@ -70,10 +70,10 @@ def test_penumbra_width_behind_a_vertical_step(variant, el_deg, distance_au):
 def test_frame_with_disc_sun_has_shadow_fraction_channel(variant, tmp_path):
     import OpenEXR
 
-    from renderers.camera import CameraModel, RenderSettings, render_frame
-    from renderers.frame import read_frame, write_frame
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.frame import read_frame, write_frame
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
 
     h = 2.0
     sun = Sun(20.0, 0.0, 100.0, distance_au=0.25, disc=True)  # a 2.1 deg disc: wide penumbra
@@ -105,9 +105,9 @@ def test_frame_with_disc_sun_has_shadow_fraction_channel(variant, tmp_path):
 
 def test_disc_sun_radiometry_and_set_sun(variant):
     """On open ground the disc delivers the same irradiance as the point sun."""
-    from renderers.camera import CameraModel, RenderSettings, render_radiance
-    from renderers.scene import build_scene
-    from scenes.pose import Pose
+    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.scene import build_scene
+    from landsight.scenes.pose import Pose
 
     flat = Terrain(np.zeros((16, 16), np.float32), GeoGrid.centered(16, 16, 4.0), name="flat")
     tscene = build_scene(flat, Sun(30.0, 45.0, 200.0, disc=True), Surface(albedo=0.4))
@@ -119,7 +119,7 @@ def test_disc_sun_radiometry_and_set_sun(variant):
         # each sample sees one disc direction: cos(i) varies by ~R cot(el) about its mean
         np.testing.assert_allclose(img, want, rtol=0.01)
         assert img.mean() == pytest.approx(want, rel=1e-3)
-    from scenes.errors import InputError
+    from landsight.core.errors import InputError
 
     with pytest.raises(InputError):
         tscene.set_sun(Sun(30.0, 45.0))  # a point sun needs another scene

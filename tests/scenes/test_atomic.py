@@ -5,7 +5,7 @@ import stat
 
 import pytest
 
-from scenes.atomic import atomic_path, atomic_write_bytes
+from landsight.core.atomic import atomic_path, atomic_write_bytes
 
 
 def test_write_then_replace(tmp_path):

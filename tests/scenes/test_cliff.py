@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from scenes.cliff import CliffWall, cliff_elevation
-from scenes.errors import InputError
-from scenes.procedural import generate
+from landsight.core.errors import InputError
+from landsight.scenes.cliff import CliffWall, cliff_elevation
+from landsight.scenes.procedural import generate
 
 
 def test_height_and_steepest_gradient_along_the_normal():

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from scenes.craters import CraterPopulation, add_craters, crater_profile, sample_craters
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.terrain import CRATER_DTYPE, CRATER_LABEL_BASE
+from landsight.core.errors import InputError
+from landsight.scenes.craters import CraterPopulation, add_craters, crater_profile, sample_craters
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.terrain import CRATER_DTYPE, CRATER_LABEL_BASE
 
 # A 2 km x 2 km grid (sampling only; never rasterised here).
 BIG = GeoGrid.centered(2000, 2000, 1.0)

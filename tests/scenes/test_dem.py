@@ -11,9 +11,9 @@ import rasterio
 from affine import Affine
 from PIL import Image
 
-from scenes.dem import load_dem, save_geotiff
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.scenes.dem import load_dem, save_geotiff
+from landsight.scenes.grid import GeoGrid
 
 MARS_EQC = ("+proj=eqc +lat_ts=0 +lat_0=0 +lon_0=0 +x_0=0 +y_0=0 +R=3396190 +units=m +no_defs")
 
@@ -253,9 +253,9 @@ def test_wild_elevations_are_unknown_and_change_no_fit_far_away(tmp_path):
     UNKNOWN with a warning, and the 30 deg ramp's hazard 30 cells away is unchanged."""
     import warnings as _w
 
-    from hazard.thazard import active_sensor_hazard
-    from scenes.dem import load_dem, save_geotiff
-    from scenes.grid import GeoGrid
+    from landsight.hazard.thazard import active_sensor_hazard
+    from landsight.scenes.dem import load_dem, save_geotiff
+    from landsight.scenes.grid import GeoGrid
 
     grid = GeoGrid(0.0, 32.0, 0.5, 64, 64)
     x, _ = grid.meshgrid()
@@ -284,8 +284,8 @@ def test_dem_in_degrees_is_refused_with_the_projection_to_use(tmp_path):
     import rasterio
     from affine import Affine
 
-    from scenes.dem import load_dem
-    from scenes.errors import InputError
+    from landsight.core.errors import InputError
+    from landsight.scenes.dem import load_dem
 
     path = tmp_path / "lonlat.tif"
     with rasterio.open(path, "w", driver="GTiff", width=8, height=8, count=1, dtype="float32",
@@ -303,8 +303,8 @@ def test_geotiffs_get_the_permissions_of_every_other_product(tmp_path):
     by the other users of a cluster's shared filesystem (0644 under umask 022)."""
     import os
 
-    from scenes.dem import save_geotiff
-    from scenes.grid import GeoGrid
+    from landsight.scenes.dem import save_geotiff
+    from landsight.scenes.grid import GeoGrid
 
     old = os.umask(0o022)
     try:

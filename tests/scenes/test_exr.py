@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scenes.exr import read_exr
+from landsight.core.exr import read_exr
 
 
 def test_malformed_header_json_is_one_input_error(tmp_path):
     import OpenEXR
 
-    from scenes.errors import InputError
-    from scenes.exr import META_ATTRIBUTE
+    from landsight.core.errors import InputError
+    from landsight.core.exr import META_ATTRIBUTE
 
     path = tmp_path / "bad.exr"
     header = {"compression": OpenEXR.NO_COMPRESSION, "type": OpenEXR.scanlineimage,

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
 
 
 def test_cell_centres_by_hand():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from scenes.errors import InputError
-from scenes.noise import FractalRelief, fractal_relief, rms_slope_deg
+from landsight.core.errors import InputError
+from landsight.scenes.noise import FractalRelief, fractal_relief, rms_slope_deg
 
 
 def _interior_rms_slope_deg(z: np.ndarray, h: float) -> float:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from scenes.pose import Attitude, Mount, Pose, attitude_angles, attitude_matrix
+from landsight.scenes.pose import Attitude, Mount, Pose, attitude_angles, attitude_matrix
 
 
 def test_nadir_frame():

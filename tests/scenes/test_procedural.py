@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from scenes.craters import crater_profile
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.procedural import (
+from landsight.core.errors import InputError
+from landsight.scenes.craters import crater_profile
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.procedural import (
     TERRAIN_KINDS,
     CliffWall,
     CraterPopulation,
@@ -17,7 +17,7 @@ from scenes.procedural import (
     compose,
     generate,
 )
-from scenes.terrain import CRATER_LABEL_BASE, ROCK_LABEL_BASE, Terrain
+from landsight.scenes.terrain import CRATER_LABEL_BASE, ROCK_LABEL_BASE, Terrain
 
 
 def test_kinds():

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from scenes.rocks import RockPopulation, add_rocks, golombek_q, sample_rocks
-from scenes.terrain import ROCK_DTYPE, ROCK_LABEL_BASE
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.rocks import RockPopulation, add_rocks, golombek_q, sample_rocks
+from landsight.scenes.terrain import ROCK_DTYPE, ROCK_LABEL_BASE
 
 # 1 km x 1 km, sampling only (never rasterised here).
 BIG = GeoGrid.centered(1000, 1000, 1.0)

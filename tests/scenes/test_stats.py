@@ -1,11 +1,11 @@
-"""scenes.stats.percentile against numpy.percentile."""
+"""landsight.core.stats.percentile against numpy.percentile."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from scenes.stats import percentile
+from landsight.core.stats import percentile
 
 
 @pytest.mark.parametrize("dtype", [np.uint16, np.uint32, np.int64, np.int32])

@@ -7,9 +7,9 @@ import tomllib
 import numpy as np
 import pytest
 
-from hazard.lander import LanderSpec
-from hazard.rulebases import load_rule_base, rule_base_path
-from studies.calibrate import (
+from landsight.hazard.lander import LanderSpec
+from landsight.hazard.rulebases import load_rule_base, rule_base_path
+from landsight.studies.calibrate import (
     Case,
     Scores,
     calibration_suite,
@@ -19,7 +19,7 @@ from studies.calibrate import (
     t_table,
     table1_document,
 )
-from studies.cli import main
+from landsight.studies.cli import main
 
 
 def test_paper_sets_are_a_third_and_two_thirds():
@@ -31,7 +31,7 @@ def test_paper_sets_are_a_third_and_two_thirds():
 
 
 def test_t_table_matches_the_engine():
-    from hazard.fuzzy.rules import RuleBase
+    from landsight.hazard.fuzzy.rules import RuleBase
 
     lander = LanderSpec()
     doc = table1_document(0.4, 0.6, 0.2, 0.5)
@@ -104,7 +104,7 @@ def test_camera_calibration_reproduces_the_shipped_file(variant, tmp_path):
 
 
 def test_camera_quick_calibration_is_deterministic(variant):
-    from studies.calibrate_camera import run_camera_calibration
+    from landsight.studies.calibrate_camera import run_camera_calibration
 
     a = run_camera_calibration(quick=True)[0]
     assert a == run_camera_calibration(quick=True)[0] and "QUICK SUITE" in a

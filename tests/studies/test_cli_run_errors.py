@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from studies.cli import main
+from landsight.studies.cli import main
 
 DEMO = Path(__file__).resolve().parents[2] / "studies" / "configs" / "demo.toml"
 
@@ -34,8 +34,8 @@ def test_run_refuses_an_unknown_variant(tmp_path, capsys):
 def test_select_infinite_target(tmp_path, capsys):
     import numpy as np
 
-    from hazard.maps import HazardMap
-    from scenes.grid import GeoGrid
+    from landsight.hazard.maps import HazardMap
+    from landsight.scenes.grid import GeoGrid
 
     path = HazardMap(np.full((4, 4), 255.0), np.zeros((4, 4), bool),
                      GeoGrid(0.0, 4.0, 1.0, 4, 4)).write(tmp_path / "h.exr")

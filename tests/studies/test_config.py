@@ -4,8 +4,8 @@ import itertools
 
 import pytest
 
-from scenes.errors import InputError
-from studies.config import expand_sweep, load_study, parse_study
+from landsight.core.errors import InputError
+from landsight.studies.config import expand_sweep, load_study, parse_study
 
 
 def test_sweep_is_cartesian_product_in_key_order():
@@ -95,8 +95,8 @@ def test_lander_file_relative_to_the_study(tmp_path):
 
 def test_hash_follows_the_rule_files(tmp_path):
     """A changed rule file is a different study: it never resumes into the old results."""
-    from hazard.rulebases import rule_base_path
-    from studies.config import input_file_digests
+    from landsight.hazard.rulebases import rule_base_path
+    from landsight.studies.config import input_file_digests
 
     mine = tmp_path / "mine.toml"
     mine.write_text(rule_base_path("table1").read_text())
@@ -139,7 +139,7 @@ def test_huge_sweeps_are_refused_at_once():
 def test_large_sweeps_are_lazy_and_still_checked():
     import itertools
 
-    from studies.config import EAGER_VALIDATION_SAMPLES
+    from landsight.studies.config import EAGER_VALIDATION_SAMPLES
 
     elev = [float(e) for e in range(1, 61)]
     alts = [100.0 + i for i in range(60)]

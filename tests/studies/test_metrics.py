@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from scenes.grid import GeoGrid
-from studies.metrics import (
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.metrics import (
     cell_metrics,
     confusion_matrix,
     footprint_truly_safe,

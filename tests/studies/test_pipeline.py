@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from studies.config import DescentConfig, expand_sweep, load_study, parse_study
-from studies.runner import run_study_inline
+from landsight.studies.config import DescentConfig, expand_sweep, load_study, parse_study
+from landsight.studies.runner import run_study_inline
 
 CONFIGS = sorted((Path(__file__).resolve().parents[2] / "studies" / "configs").glob("*.toml"))
 
@@ -33,7 +33,7 @@ def test_descent_altitudes_closed_form():
 
 
 def test_steer_closed_form():
-    from studies.pipeline import steer
+    from landsight.studies.pipeline import steer
 
     # 3-4-5 triangle: 2 m along the way to (3, 4) is (1.2, 1.6); within reach: the target
     assert steer((0.0, 0.0), (3.0, 4.0), 2.0) == pytest.approx((1.2, 1.6))
@@ -75,9 +75,9 @@ def test_example_configs_validate(path):
 
 
 def test_truth_labels_on_the_fused_grid(tmp_path, variant):
-    from hazard.maps import HazardMap
-    from scenes.exr import read_exr
-    from studies.pipeline import make_terrain
+    from landsight.core.exr import read_exr
+    from landsight.hazard.maps import HazardMap
+    from landsight.studies.pipeline import make_terrain
 
     doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
     doc["spacecraft"] = {"altitude_m": 120.0}
@@ -108,9 +108,9 @@ def _same_site_under_perturbation(study, sdir):
     """No knife-edge: the study's site is found again with every H and B moved by 1e-4."""
     import numpy as np
 
-    from fusion.fuse import FusedMap
-    from fusion.site import select_site
-    from hazard.maps import HazardMap
+    from landsight.fusion.fuse import FusedMap
+    from landsight.fusion.site import select_site
+    from landsight.hazard.maps import HazardMap
 
     rec = json.loads((sdir / "record.json").read_text())["metrics"]["site"]
     fm = FusedMap.read(sdir / "fused.exr")
@@ -127,9 +127,9 @@ def _same_site_under_perturbation(study, sdir):
 
 
 def test_study_truth_model_and_lander_preset(tmp_path, variant):
-    from hazard.truth import ground_truth
-    from scenes.exr import read_exr
-    from studies.pipeline import make_terrain
+    from landsight.core.exr import read_exr
+    from landsight.hazard.truth import ground_truth
+    from landsight.studies.pipeline import make_terrain
 
     doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["lidar"], truth="plane-fit",
@@ -154,10 +154,10 @@ def test_study_truth_model_and_lander_preset(tmp_path, variant):
 def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant):
     import numpy as np
 
-    from renderers.backend import set_thread_count
-    from scenes.exr import read_exr
-    from studies.config import Sample
-    from studies.pipeline import _world_key, _WorldMemo, run_frame, sample_seed
+    from landsight.core.exr import read_exr
+    from landsight.renderers.backend import set_thread_count
+    from landsight.studies.config import Sample
+    from landsight.studies.pipeline import _world_key, _WorldMemo, run_frame, sample_seed
 
     doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
     doc["spacecraft"] = {"altitude_m": 120.0}
@@ -200,9 +200,9 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant):
     another sample (world moved to its sun): disc sun, new elevation and azimuth."""
     import numpy as np
 
-    from renderers.backend import thread_count
-    from scenes.exr import read_exr
-    from studies.pipeline import _WorldMemo, run_frame, sample_seed
+    from landsight.core.exr import read_exr
+    from landsight.renderers.backend import thread_count
+    from landsight.studies.pipeline import _WorldMemo, run_frame, sample_seed
 
     doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["camera"], sun={"disc": True},

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-#: What ``python -m studies.realimage`` found (full resolution, 4 spp), per model.
+#: What ``python -m landsight.studies.realimage`` found (full resolution, 4 spp), per model.
 PINNED = {"lambert": (331.64, 15.61), "lommel-seeliger": (331.32, 89.0),
           "lunar-lambert": (331.35, 21.04), "hapke": (331.24, 14.32)}
 PINNED_AZIMUTH_DEG, PINNED_ELEVATION_DEG = PINNED["lambert"]
@@ -21,7 +21,7 @@ def test_georeferencing_matches_proj(real_data):
     from rasterio.crs import CRS
     from rasterio.warp import transform
 
-    from studies.realimage import (
+    from landsight.studies.realimage import (
         MARS_RADIUS_M,
         TILE_PX,
         dem_xy_to_lonlat,
@@ -58,7 +58,7 @@ def test_georeferencing_matches_proj(real_data):
 
 @pytest.fixture(scope="module")
 def gale(real_data, variant):
-    from studies.realimage import load_gale
+    from landsight.studies.realimage import load_gale
 
     return load_gale(real_data / "mars_gale_1m", downsample=2)
 
@@ -80,7 +80,7 @@ def first_order_azimuth_deg(gale) -> float:
     for every reflectance model; regressing the real image on ``(z_x, z_y, 1)`` gives
     the azimuth without any rendering.
     """
-    from studies.realimage import block_mean
+    from landsight.studies.realimage import block_mean
 
     g, w, k = gale.terrain.grid, gale.window, gale.downsample
     z = gale.terrain.elevation_m.astype(np.float64)
@@ -104,7 +104,7 @@ def test_fitted_sun_is_pinned(gale):
     """The example's procedure at half resolution finds the pinned azimuth; an
     independent first-order estimate agrees; the pinned direction is as good as the fit
     (the elevation is weakly determined, see studies.realimage)."""
-    from studies.realimage import correlation, fit_sun, render_at
+    from landsight.studies.realimage import correlation, fit_sun, render_at
 
     assert abs(az_diff(first_order_azimuth_deg(gale), PINNED_AZIMUTH_DEG)) < 3.0
     fit = fit_sun(gale, "lambert", spp=2)
@@ -122,7 +122,7 @@ def test_best_model_is_not_worse_than_lambert(gale):
     """Each model under its own fitted sun: the best regolith model beats Lambert, or
     is within the noise (two standard errors of the difference, from the footprint's
     quadrants)."""
-    from studies.realimage import MODELS, correlation, quadrant_correlations, render_at
+    from landsight.studies.realimage import MODELS, correlation, quadrant_correlations, render_at
 
     renders = {m: render_at(gale, m, *PINNED[m], spp=2) for m in MODELS}
     r = {m: correlation(img, gale.real) for m, img in renders.items()}

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from scenes.exr import read_exr
-from studies.cli import main
+from landsight.core.exr import read_exr
+from landsight.studies.cli import main
 
 #: A 4-sample study: two suites x two sun elevations (runs in a few seconds per sample).
 TINY = """
@@ -52,9 +52,8 @@ subrays = 64
 
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory) -> Path:
-    pytest.importorskip("studies.pipeline", reason="the per-sample pipeline is not built yet")
-    from studies.config import load_study
-    from studies.runner import run_study_inline
+    from landsight.studies.config import load_study
+    from landsight.studies.runner import run_study_inline
 
     tmp = tmp_path_factory.mktemp("report")
     f = tmp / "tiny.toml"
@@ -390,8 +389,8 @@ def test_page_in_headless_chromium(report, chromium, tmp_path):
 
 
 def test_report_without_gl_says_why_instead_of_crashing(study_dir, tmp_path, monkeypatch):
-    from studies import report as report_mod
-    from studies import view3d
+    from landsight.studies import report as report_mod
+    from landsight.studies import view3d
 
     d = tmp_path / "copy"
     shutil.copytree(study_dir, d, ignore=shutil.ignore_patterns("report", "report.html"))

@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from scenes.exr import read_exr
-from scenes.grid import GeoGrid
+from landsight.core.exr import read_exr
+from landsight.scenes.grid import GeoGrid
 
 Z95 = 1.959963984540054
 SUITES = ("camera+lidar+radar", "lidar+radar")
@@ -43,9 +43,9 @@ TINY_DESCENT = {
 
 @pytest.fixture(scope="module")
 def descent_dir(tmp_path_factory) -> Path:
-    from studies.config import parse_study
-    from studies.report import build_report
-    from studies.runner import run_study_inline
+    from landsight.studies.config import parse_study
+    from landsight.studies.report import build_report
+    from landsight.studies.runner import run_study_inline
 
     out = tmp_path_factory.mktemp("descent-report") / "study"
     summary = run_study_inline(parse_study(TINY_DESCENT), out, threads=2)
@@ -151,9 +151,9 @@ def test_error_bars_per_suite_pool_the_final_maps(descent_dir):
 
 def _footprint_safe_brute_force(rec: dict, x_m: float, y_m: float) -> bool:
     """The contact truth of the terrain cell holding the site, found by a plain search."""
-    from hazard.truth import ground_truth
-    from studies.config import LanderConfig, TerrainConfig
-    from studies.pipeline import make_terrain
+    from landsight.hazard.truth import ground_truth
+    from landsight.studies.config import LanderConfig, TerrainConfig
+    from landsight.studies.pipeline import make_terrain
 
     cfg = rec["config"]
     assert cfg["truth"] == "contact"
@@ -232,8 +232,8 @@ def test_map_panels_of_a_final_step(descent_dir):
 def test_zoom_onto_the_known_part_of_a_mostly_unknown_map():
     """A final-step fused grid spans every sensor's grid, known or not (an all-UNKNOWN
     radar map covers the terrain): the panels zoom onto the known cells and markers."""
-    from studies import plots
-    from studies.report import _zoom_view
+    from landsight.studies import plots
+    from landsight.studies.report import _zoom_view
 
     g = GeoGrid.centered(100, 100, 1.0)  # 100 m x 100 m, x and y in -50..50
     unknown = np.ones(g.shape, bool)

@@ -8,8 +8,8 @@ import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.container import ErrorbarContainer
 
-from scenes.errors import InputError
-from studies import plots
+from landsight.core.errors import InputError
+from landsight.studies import plots
 
 
 def _png(fig, tmp_path, name="f.png") -> np.ndarray:
@@ -97,7 +97,7 @@ def test_sensor_colour_of_suite_labels():
 
 
 def test_hazard_panel_paper_gray_scale_and_unknown_colour(tmp_path):
-    from scenes.grid import GeoGrid
+    from landsight.scenes.grid import GeoGrid
 
     g = GeoGrid.centered(20, 20, 1.0)
     value = np.zeros((20, 20))
@@ -196,7 +196,7 @@ def test_curve_panels_log_inverted_axis_and_rows(tmp_path):
 
 
 def test_track_panels_mark_final_site_by_truth(tmp_path):
-    from scenes.grid import GeoGrid
+    from landsight.scenes.grid import GeoGrid
 
     g = GeoGrid.centered(20, 20, 1.0)
     xmin, ymin, xmax, ymax = g.bounds

@@ -7,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from scenes.errors import InputError
-from scenes.grid import GeoGrid
-from studies import view3d
+from landsight.core.errors import InputError
+from landsight.scenes.grid import GeoGrid
+from landsight.studies import view3d
 
 
 def _hazard_setup():

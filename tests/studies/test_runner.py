@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from scenes.exr import read_exr
-from studies.cli import main
+from landsight.core.exr import read_exr
+from landsight.studies.cli import main
 
 TINY = """
 name = "tiny"
@@ -215,8 +215,8 @@ def test_run_on_external_scheduler(tmp_path, dask_cluster):
 
 
 def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path):
-    from scenes.dem import save_geotiff
-    from scenes.procedural import generate
+    from landsight.scenes.dem import save_geotiff
+    from landsight.scenes.procedural import generate
 
     t = generate("flat", seed=1, size_cells=64, cell_size_m=0.5)
     good = save_geotiff(tmp_path / "good.tif", t.elevation_m, t.grid)
@@ -268,7 +268,7 @@ def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_pat
     import subprocess
     import sys
 
-    from studies.store import LOCK_FILE
+    from landsight.studies.store import LOCK_FILE
 
     study = _write_study(tmp_path)
     out = tmp_path / "o"
@@ -293,8 +293,8 @@ def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_pat
 
 
 def test_sample_errors_name_the_study_key(tmp_path):
-    from studies.config import parse_study
-    from studies.runner import run_study_inline
+    from landsight.studies.config import parse_study
+    from landsight.studies.runner import run_study_inline
 
     doc = {"name": "wide", "suite": ["camera"], "terrain": {"size_cells": 64},
            "spacecraft": {"altitude_m": 60.0},
@@ -312,7 +312,7 @@ def test_runner_holds_a_bounded_number_of_tasks(tmp_path, monkeypatch):
 
     import distributed
 
-    import studies.runner as runner
+    import landsight.studies.runner as runner
 
     monkeypatch.setattr(runner, "TASKS_PER_WORKER", 1)
     monkeypatch.setattr(runner, "MIN_IN_FLIGHT", 2)

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import OpenEXR
 
-from scenes.atomic import atomic_path
-from scenes.errors import InputError
+from landsight.core.atomic import atomic_path
+from landsight.core.errors import InputError
 
 META_ATTRIBUTE = "landsight"
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.atomic import atomic_write_bytes
-from scenes.errors import InputError
+from landsight.core.atomic import atomic_write_bytes
+from landsight.core.errors import InputError
 
 #: zlib level of the previews (0-9).
 PNG_COMPRESSION_LEVEL = 1
