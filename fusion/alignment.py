@@ -1,6 +1,6 @@
 """Data transformation: placing every sensor's T-hazard map on one common grid.
 
-Implements Howard & Seraji 2004, section II-D (METHOD.md section 5) in two forms.
+Implements Howard & Seraji 2004, section II-D (docs/method.md section 5) in two forms.
 
 Nadir form (the paper, eqs. 2-4)
     The spacecraft is assumed to point straight down. Sensor ``i``, mounted at offset

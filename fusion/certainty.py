@@ -1,6 +1,6 @@
 """Certainty factors: how much each sensor's T-hazard map is trusted, per cell.
 
-Howard & Seraji 2004, section II-E (METHOD.md section 6). Each sensor carries its own
+Howard & Seraji 2004, section II-E (docs/method.md section 6). Each sensor carries its own
 certainty rule set - data, one TOML file per sensor in ``fusion/rules/`` - fuzzy on the
 spacecraft's distance to the surface (``altitude_m``: NEAR / DISTANT / FAR) with the
 certainty ``beta`` as output (LOW / MEDIUM / HIGH), defuzzified by the paper's

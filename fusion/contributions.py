@@ -1,7 +1,7 @@
 """Exact per-sensor terms of eq. 5 as tables over the hazard value (a fast path).
 
 For one sensor, the numerator and denominator terms of Howard & Seraji's eq. 5
-(METHOD.md section 7) depend only on its hazard value ``h``:
+(docs/method.md section 7) depend only on its hazard value ``h``:
 
 * literal form: ``num(h) = p_j* A_j*`` and ``den(h) = A_j*`` with ``j*`` the set of
   largest degree (ties: the earlier, less safe set);

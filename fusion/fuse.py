@@ -1,8 +1,8 @@
 """F-hazard and certainty maps: blending aligned T-hazard maps with certainty factors.
 
-Implements Howard & Seraji 2004, section II-E, eqs. 5-7 (METHOD.md section 7). For
+Implements Howard & Seraji 2004, section II-E, eqs. 5-7 (docs/method.md section 7). For
 every cell each sensor's hazard value ``h_k`` is fuzzified against the output sets of
-the hazard scale (METHOD.md section 2, :func:`landsight.hazard.scale.hazard_output_variable`):
+the hazard scale (docs/method.md section 2, :func:`landsight.hazard.scale.hazard_output_variable`):
 
 literal form (the paper's eq. 5)
     ``p_k`` and ``A_k`` are the peak and area of the one set of largest degree

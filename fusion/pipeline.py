@@ -1,6 +1,6 @@
 """The whole fusion of one frame: align, weigh, blend (paper Fig. 1, right half).
 
-Howard & Seraji 2004, sections II-D and II-E (METHOD.md sections 5-7): every sensor's
+Howard & Seraji 2004, sections II-D and II-E (docs/method.md sections 5-7): every sensor's
 T-hazard map is placed on a common grid (:mod:`landsight.fusion.alignment`), given its
 certainty factor per cell from its own rule set (:mod:`landsight.fusion.certainty`), and blended
 into the F-hazard and certainty maps (:mod:`landsight.fusion.fuse`). Sensors are a list, so a
@@ -40,7 +40,7 @@ def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "ge
     ground_z_m : float, optional
         Ground plane for image-space maps (default: measured by the active sensors).
     output : FuzzyVariable, optional
-        Output sets (default: the hazard scale of METHOD.md section 2).
+        Output sets (default: the hazard scale of docs/method.md section 2).
 
     Returns
     -------

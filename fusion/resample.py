@@ -1,6 +1,6 @@
 """Resampling of georeferenced maps onto another grid, keeping UNKNOWN honest.
 
-Part of the data transformation of Howard & Seraji 2004 (section II-D, METHOD.md
+Part of the data transformation of Howard & Seraji 2004 (section II-D, docs/method.md
 section 5): after translation, every T-hazard map is "scaled to a common resolution".
 Both grids are north-up :class:`landsight.scenes.grid.GeoGrid`; maps are matched through their
 grids, never by array shape.

@@ -1,5 +1,5 @@
 """One sensor's contribution to a fusion: its T-hazard map and what is known about how
-it was taken (Howard & Seraji 2004, section II-D; METHOD.md sections 5 and 6).
+it was taken (Howard & Seraji 2004, section II-D; docs/method.md sections 5 and 6).
 
 Every sensor is one :class:`SensorMapInput` in a list, so a fourth sensor is
 configuration (one more entry and its certainty rule set), not code.

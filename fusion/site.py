@@ -1,6 +1,6 @@
 """Landing-site selection from the F-hazard and certainty maps.
 
-Howard & Seraji 2004, section II-F and Fig. 9 (METHOD.md section 8): "the safe landing
+Howard & Seraji 2004, section II-F and Fig. 9 (docs/method.md section 8): "the safe landing
 site is chosen as the safest site with the highest confidence factor located nearest
 to the original landing location". The paper picks a cell; a lander has a footprint,
 so :func:`select_site` by default asks the whole footprint disc to be safe and certain.
@@ -180,7 +180,7 @@ def select_site(hazard: HazardMap, certainty: np.ndarray | None, target_x_m: flo
     target_x_m, target_y_m : float
         Original landing target, world metres (may lie outside the map).
     footprint_m : float
-        Lander footprint diameter, metres, >= 0 (default 4 m, METHOD.md section 9:
+        Lander footprint diameter, metres, >= 0 (default 4 m, docs/method.md section 9:
         3-5 m; a project default).
     min_certainty : float
         Smallest acceptable footprint-minimum of B, in [0, 1].

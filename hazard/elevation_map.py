@@ -1,7 +1,7 @@
 """Elevation maps: range-sensor points gridded onto a georeferenced grid.
 
 The first step of the paper's lidar and radar hazard maps (Howard & Seraji 2004,
-section II-B; METHOD.md section 3): range data become an elevation map on a grid,
+section II-B; docs/method.md section 3): range data become an elevation map on a grid,
 whose cells then get a plane fit for slope and roughness. Plain numpy - no Mitsuba - so
 that real sensor point clouds go through exactly the same code as simulated ones.
 

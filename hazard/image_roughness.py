@@ -1,5 +1,5 @@
 """Camera roughness: the local intensity standard deviation of Howard & Seraji 2004,
-section II-C, eq. 1 (METHOD.md section 4).
+section II-C, eq. 1 (docs/method.md section 4).
 
 For each pixel, over a window ``w`` of ``N x M`` pixels centred on it::
 

@@ -1,6 +1,6 @@
 """The hazard scale: the output fuzzy variable of every T-hazard rule base.
 
-Howard & Seraji 2004, Fig. 2 (METHOD.md section 2): hazard values are gray levels
+Howard & Seraji 2004, Fig. 2 (docs/method.md section 2): hazard values are gray levels
 0..255, 255 = safe (light), 0 = unsafe (black), with four output sets. The paper
 draws them as triangles; the breakpoints below are this project's reading of the
 figure (defaults, overridable in any rule-base TOML file):

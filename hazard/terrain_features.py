@@ -1,6 +1,6 @@
 """Terrain characteristics from an elevation map: local plane fit, slope, roughness.
 
-Howard & Seraji 2004, section II-B (METHOD.md section 3): for every cell a
+Howard & Seraji 2004, section II-B (docs/method.md section 3): for every cell a
 least-squares plane ``z = a x + b y + c`` is fitted to the elevations in a window
 around it; ``slope = atan(sqrt(a^2 + b^2))`` and roughness is the residual of the
 fit (default: the largest absolute residual, which is what catches a rock; the RMS

@@ -1,7 +1,7 @@
 """The landing camera: a pinhole with a full pose, rendered by Mitsuba, plus ground truth.
 
 Implements the camera sensor of Howard & Seraji (2004), section II-C (the image whose
-local intensity variation feeds the camera T-hazard map, METHOD.md section 4), as a
+local intensity variation feeds the camera T-hazard map, docs/method.md section 4), as a
 physically based frame:
 
 * Intrinsics (:class:`CameraModel`): square pixels, full field of view
@@ -31,7 +31,7 @@ physically based frame:
 Determinism: the same scene, spp and seed give the same pixels. With one drjit thread
 renders are bit-identical across runs and processes; with two or more threads about
 1 % of the pixels may differ by one float32 ulp (parallel accumulation order, see
-MITSUBA-NOTES.md), so compare multi-threaded renders with a tolerance. The ground-truth
+docs/rendering.md), so compare multi-threaded renders with a tolerance. The ground-truth
 channels do not depend on the thread count.
 """
 

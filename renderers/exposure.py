@@ -1,7 +1,7 @@
 """Exposure control: a fixed integration time, or auto-exposure on a histogram percentile.
 
 At 5 deg sun a fixed exposure sized for a high sun leaves the frame nearly black and the
-camera roughness of Howard & Seraji (2004, eq. 1, METHOD.md section 4) is then pure
+camera roughness of Howard & Seraji (2004, eq. 1, docs/method.md section 4) is then pure
 quantisation. Auto-exposure scales the integration time so that a target percentile of
 the frame's expected signal lands at a target fraction of the usable range (the lower of
 the ADC clip level and the full well), like an on-board metering loop settled on the

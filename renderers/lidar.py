@@ -1,6 +1,6 @@
 """Lidar sensor model: a flash array of narrow beams with divergence, noise and dropout.
 
-Implements the paper's lidar (Howard & Seraji 2004, section II-B; METHOD.md section 3
+Implements the paper's lidar (Howard & Seraji 2004, section II-B; docs/method.md section 3
 and Table II of section 6: 0.5 m - 1.5 km range, 1 mrad beams, 128 x 128 image) as a
 ray-cast model on the Mitsuba terrain scene (casting in :mod:`landsight.renderers.rays`).
 
@@ -37,7 +37,7 @@ RETURN_MODES = ("first", "last", "strongest", "mean")
 
 @dataclass(frozen=True)
 class LidarModel:
-    """Lidar settings (defaults: METHOD.md Table II where it has a value, else this
+    """Lidar settings (defaults: docs/method.md Table II where it has a value, else this
     project's choice - see the module docstring).
 
     Parameters

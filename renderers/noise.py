@@ -1,7 +1,7 @@
 """The detector's noise: shot, read and dark noise, fixed pattern, full well, ADC.
 
 Howard & Seraji (2004, section II-C) read terrain roughness from the local standard
-deviation of image intensity (METHOD.md eq. 1), so detector noise is read as roughness:
+deviation of image intensity (docs/method.md eq. 1), so detector noise is read as roughness:
 this module adds it to the noise-free signal of :mod:`landsight.renderers.sensor_model`.
 
 Per pixel, with the expected signal ``S`` in DN above the black level

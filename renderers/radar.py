@@ -1,6 +1,6 @@
 """Radar sensor model: a few wide beams with a Gaussian antenna pattern.
 
-Implements the paper's radar (Howard & Seraji 2004, section II-B; METHOD.md section 3
+Implements the paper's radar (Howard & Seraji 2004, section II-B; docs/method.md section 3
 and Table II of section 6: 100 m - 10 km range, 8 x 8 beams, coarse 4.4 deg beams that
 see large-scale slope only) as a ray-cast model on the Mitsuba terrain scene (casting in
 :mod:`landsight.renderers.rays`).
@@ -37,7 +37,7 @@ RANGE_MODES = ("leading_edge", "centroid")
 
 @dataclass(frozen=True)
 class RadarModel:
-    """Radar settings (defaults: METHOD.md Table II where it has a value, else this
+    """Radar settings (defaults: docs/method.md Table II where it has a value, else this
     project's choice - see the module docstring).
 
     Parameters

@@ -1,7 +1,7 @@
 """Beam casting on a :class:`landsight.renderers.scene.TerrainScene`: the shared core of lidar and
 radar.
 
-An active sensor (METHOD.md section 3, the paper's lidar and radar of section II-B and
+An active sensor (docs/method.md section 3, the paper's lidar and radar of section II-B and
 Table II) is modelled as a set of **beams**, each a bundle of ``K`` **sub-rays** spread
 over the beam's angular footprint and weighted by its intensity (or antenna) profile.
 

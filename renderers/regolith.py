@@ -48,7 +48,7 @@ sampling; it matters for the sky term and for the ``path`` integrator.
 
 Performance: the BSDFs are Python ``mi.BSDF`` subclasses; in llvm/cuda variants they are
 traced into the render kernel (no cost beyond the arithmetic), in scalar variants they
-run per ray in Python, about 40x slower (MITSUBA-NOTES.md).
+run per ray in Python, about 40x slower (docs/rendering.md).
 
 The same formulas are exposed for numpy arrays (:func:`lommel_seeliger_brdf`,
 :func:`lunar_lambert_brdf`, :func:`hapke_brdf`) for analysis without Mitsuba; they share

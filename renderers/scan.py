@@ -1,7 +1,7 @@
 """The range-scan product of an active sensor (lidar, radar) and its EXR file.
 
 A :class:`RangeScan` is the beam grid of one frame: per-beam range, valid mask, world
-points, return intensity, the beam layout and the pose it was taken from (METHOD.md
+points, return intensity, the beam layout and the pose it was taken from (docs/method.md
 section 3: range data that become elevation maps). It holds no Mitsuba object.
 
 EXR layout (:func:`write_scan` / :func:`read_scan`), one pixel per beam, rows x cols:

@@ -1,6 +1,6 @@
 """A cliff wall: a straight scarp of given height, orientation and position.
 
-The paper's "cliff walls" testbed terrain (METHOD.md section 9; issue 2,
+The paper's "cliff walls" testbed terrain (docs/method.md section 9; issue 2,
 section 2). The scarp is a smooth step across a straight line,
 
     dz(s) = (height_m / 2) * tanh(2 s / width_m),

@@ -1,7 +1,7 @@
 """Crater populations: a power-law size-frequency distribution and a fresh simple profile.
 
 Implements the crater part of issue 2, section 2 (the paper's "craters"
-testbed terrain, METHOD.md section 9).
+testbed terrain, docs/method.md section 9).
 
 Size-frequency distribution
     The cumulative number of craters per unit area with diameter at least

@@ -1,7 +1,7 @@
 """Fractal base relief: spectral (FFT) synthesis scaled to a requested RMS slope.
 
 The base relief of every procedural terrain (issue 2, section 2; the paper's
-testbed terrains of METHOD.md section 9) is a fractional-Brownian surface made
+testbed terrains of docs/method.md section 9) is a fractional-Brownian surface made
 by filtering white noise in the Fourier domain. A surface with Hurst exponent
 ``H`` has a radially averaged power spectrum ``P(k) ~ k^-(2H + 2)`` (Voss 1988,
 "Fractals in nature: from characterization to simulation", in *The Science of

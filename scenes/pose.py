@@ -10,7 +10,7 @@ Conventions (stated once, here; world frame as in :mod:`landsight.scenes.grid`, 
 
   - ``roll_deg`` rotates about the north axis; positive tilts the boresight toward
     ``+x`` (east), so a sensor at height ``h`` rolled by ``theta`` looks at
-    ``x = h tan(theta)`` - the paper's ``theta_x`` (METHOD.md eq. 3).
+    ``x = h tan(theta)`` - the paper's ``theta_x`` (docs/method.md eq. 3).
   - ``pitch_deg`` rotates about the east axis; positive tilts the boresight toward
     ``+y`` (north): the paper's ``theta_y`` (eq. 2).
   - ``yaw_deg`` rotates about the world vertical; positive turns the image

@@ -1,7 +1,7 @@
 """Procedural terrains with exact ground truth, composed from the paper's testbed types.
 
 Howard & Seraji (2004) tested on DEMs of Mars terrain with rock fields,
-craters, cliff walls and flat surfaces (paper section III; METHOD.md section
+craters, cliff walls and flat surfaces (paper section III; docs/method.md section
 9). This module composes those building blocks (issue 2, section 2) on a
 georeferenced grid, deterministically from a seed:
 

@@ -1,7 +1,7 @@
 """Rock populations from the Golombek-Rapp model, placed as half-buried ellipsoids.
 
 Implements the rock part of issue 2, section 2 (the paper's "rock field"
-testbed terrain, METHOD.md section 9).
+testbed terrain, docs/method.md section 9).
 
 Size-frequency model (Golombek & Rapp 1997, JGR 102(E2), "Size-frequency
 distributions of rocks on Mars and Earth analog sites"; Golombek et al. 2003,

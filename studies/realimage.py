@@ -5,7 +5,7 @@ real orbital image of the same ground. ``../shared/data/real/mars_gale_1m`` hold
 DEM of a dune field and outcrop in Gale crater (Mars2000 equidistant cylindrical, sphere
 of radius 3 396 190 m) and the HiRISE orthoimage of that ground as web-map tiles (TMS
 scheme, y counted from the south, spherical web-mercator on the same sphere; see
-``SOURCES.md``). This module
+docs/data.md). This module
 
 1. georeferences the tiles: tile pixel -> (lon, lat) by the spherical-mercator tile
    formulas, (lon, lat) -> DEM metres by ``x = R lon``, ``y = R lat`` (the DEM's
@@ -23,7 +23,7 @@ scheme, y counted from the south, spherical web-mercator on the same sphere; see
 The surface albedo is uniform (the DEM carries no albedo), so dark dune sand and bright
 outcrop are a difference no reflectance model can explain: correlations measure shading
 and shadows only. The dataset's image and acquisition geometry are not given in the
-data's SOURCES.md, so the fitted sun is this example's result, not a catalogued value.
+data's docs/data.md, so the fitted sun is this example's result, not a catalogued value.
 
 What the fit can and cannot tell: the sun **azimuth** is sharply determined (the
 correlation changes sign across it), the **elevation** hardly: to first order in the

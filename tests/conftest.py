@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The real planetary DEMs (never copied into the repo), see its SOURCES.md.
+#: The real planetary DEMs (never copied into the repo), see its docs/data.md.
 REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 
 
@@ -15,7 +15,7 @@ REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 def real_data() -> Path:
     """Folder of the shared real DEMs; skips the test with the reason when absent."""
     if not REAL_DATA.is_dir():
-        pytest.skip(f"real DEM folder {REAL_DATA} not found (see shared/data/real/SOURCES.md)")
+        pytest.skip(f"real DEM folder {REAL_DATA} not found (see shared/data/real/docs/data.md)")
     return REAL_DATA
 
 

@@ -7,7 +7,7 @@ float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed.
 The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
 DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
 above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre).
-Defaults are METHOD.md Table II where it has a value, else this project's choices (see
+Defaults are docs/method.md Table II where it has a value, else this project's choices (see
 :mod:`landsight.renderers.lidar`, :mod:`landsight.renderers.radar`).
 
 Every option is checked before anything is written: bad input is one line on stderr

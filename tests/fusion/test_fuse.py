@@ -11,7 +11,7 @@ from landsight.fusion.fuse import FusedMap, fuse_hazard, fuse_maps, fused_certai
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 
-# Peaks and areas of the METHOD.md section 2 triangles, written out by hand.
+# Peaks and areas of the docs/method.md section 2 triangles, written out by hand.
 P = {"UNSAFE": 0.0, "VERY-RISKY": 85.0, "RISKY": 170.0, "SAFE": 255.0}
 A = {"UNSAFE": 42.5, "VERY-RISKY": 85.0, "RISKY": 85.0, "SAFE": 42.5}
 

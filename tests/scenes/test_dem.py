@@ -1,7 +1,7 @@
 """Real DEM loading (GeoTIFF, PDS3, ISIS3, PDS4) and save_geotiff round trips.
 
 The two shared DEMs are checked against the numbers stated in
-``shared/data/real/SOURCES.md`` and the GeoTIFF tags read with Pillow (an
+``shared/data/real/docs/data.md and the GeoTIFF tags read with Pillow (an
 independent TIFF reader).
 """
 
@@ -47,7 +47,7 @@ def test_mars_gale(real_data):
     assert t.metadata["nodata"] == -32767.0
     assert "3396190" in t.metadata["crs_wkt"]
     assert t.metadata["source"].endswith("mars_gale_1m/dem.tif")
-    # Slope statistics stated in SOURCES.md (pin the cell size and elevations together).
+    # Slope statistics stated in docs/data.md (pin the cell size and elevations together).
     s = _slope_deg(t.elevation_m, t.grid.cell_size_m)
     assert s.mean() == pytest.approx(8.0, abs=1.0)
     assert np.percentile(s, 95) == pytest.approx(18.0, abs=1.5)

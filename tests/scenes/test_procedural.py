@@ -114,7 +114,7 @@ def test_compose_crater_profile_on_plane():
 
 
 def test_default_terrain_has_lander_hazards_and_safe_ground():
-    # METHOD.md section 9: rocks taller than 0.3-0.55 m and slopes above 10-15 deg matter.
+    # docs/method.md section 9: rocks taller than 0.3-0.55 m and slopes above 10-15 deg matter.
     t = generate("default", seed=0)
     assert t.shape == (256, 256) and t.grid.cell_size_m == 0.5
     tall = t.rocks["height_m"] > 0.5

@@ -167,7 +167,7 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant):
     assert _world_key(a) == _world_key(b)  # the sun's direction is not part of the world
     assert _world_key(a) != _world_key(a.model_copy(update={"sensors": a.sensors.model_copy(
         update={"camera": a.sensors.camera.model_copy(update={"albedo": 0.3})})}))
-    set_thread_count(1)  # bit-identical renders need one thread (MITSUBA-NOTES.md)
+    set_thread_count(1)  # bit-identical renders need one thread (docs/rendering.md)
     try:
         reused, fresh = _WorldMemo(), _WorldMemo()
         reused.get(a)  # the world is built under the first sun, then moved to the second
