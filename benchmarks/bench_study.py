@@ -272,8 +272,8 @@ def main(argv=None) -> int:
                   else (SUN_ELEVATIONS_DEG, ALTITUDES_M))
 
     from landsight.renderers.backend import set_variant
-    from landsight.studies.config import expand_sweep
     from landsight.studies.runner import run_study, run_study_inline
+    from landsight.studies.sweep import expand_sweep
 
     variant = set_variant(threads=args.threads)
     study = study_config(suns, alts)

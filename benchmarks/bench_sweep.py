@@ -36,7 +36,8 @@ def main() -> int:
     args = ap.parse_args()
 
     from landsight.core.errors import InputError
-    from landsight.studies.config import expand_sweep, load_study, parse_study
+    from landsight.studies.config import load_study, parse_study
+    from landsight.studies.sweep import expand_sweep
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "big.toml"

@@ -1,7 +1,7 @@
 """Certainty factors: how much each sensor's T-hazard map is trusted, per cell.
 
 Howard & Seraji 2004, section II-E (docs/method.md section 6). Each sensor carries its own
-certainty rule set - data, one TOML file per sensor in ``fusion/rules/`` - fuzzy on the
+certainty rules - data, one TOML file per sensor in ``fusion/rules/`` - fuzzy on the
 spacecraft's distance to the surface (``altitude_m``: NEAR / DISTANT / FAR) with the
 certainty ``beta`` as output (LOW / MEDIUM / HIGH), defuzzified by the paper's
 peak/area weighted average (the hazard engine's :class:`landsight.hazard.fuzzy.rules.RuleBase`
@@ -17,35 +17,41 @@ FAR        LOW       MEDIUM   HIGH
 
 plus the unknown-cell rule: ``beta_k(cell) = 0`` where sensor k's map is UNKNOWN.
 All breakpoints in the TOML files are defaults of this project, not the paper's values.
+(The terrain rule bases of :mod:`landsight.hazard.rulebases` ship a ``camera`` file too:
+that one gives the camera's T-hazard, this one how much it is trusted; messages say
+"terrain rule base 'camera'" and "certainty rules 'camera'".) Files are found and read
+by :mod:`landsight.core.rulefiles`.
 
-Beyond the paper (its second stated limitation), ``camera_sun.toml`` is a sun-aware
-camera rule set: the paper's camera rules under a high sun on a surface facing it,
+Beyond the paper (its second stated limitation), ``camera_sun.toml`` holds sun-aware
+camera certainty rules: the paper's camera rules under a high sun on a surface facing it,
 LOW certainty at low sun elevation and where the surface faces away from the sun
 (local incidence near or past 90 deg). Its inputs are ``altitude_m``,
 ``sun_elevation_deg`` and ``incidence_deg``; without a per-cell incidence the
 flat-ground value ``90 - sun_elevation_deg`` is used, and with a high sun on flat
-ground it gives the paper's camera certainty, so the two rule sets are comparable in
-a study. A study picks the family with :func:`rule_set_name` (``"paper"`` or
-``"sun-aware"``).
+ground it gives the paper's camera certainty, so the two are comparable in a study. A
+study picks the family with :func:`rule_set_name` (``"paper"`` or ``"sun-aware"``).
 
-Adding a sensor adds its own TOML file (any rule base whose output is ``certainty`` on
-[0, 1]); its name, or a path, goes in
+Adding a sensor adds its own certainty-rules TOML file (any rule base whose output is
+``certainty`` on [0, 1]); its name, or a path, goes in
 :attr:`landsight.fusion.sensors.SensorMapInput.certainty_rules`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.core.rulefiles import RuleFolder
 from landsight.hazard.fuzzy.rules import RuleBase
 
-#: Folder of the shipped certainty rule sets.
-RULES_DIR = Path(__file__).resolve().parent / "rules"
+#: The shipped certainty rules, one file per sensor.
+CERTAINTY_RULES = RuleFolder("landsight.fusion.rules", kind="certainty rules",
+                             field="certainty_rules")
+#: Their folder (a study's input-file digests cover every file in it).
+RULES_DIR = CERTAINTY_RULES.path
 #: Rule-set families a study can choose between.
 RULE_FAMILIES = ("paper", "sun-aware")
 #: Input names with a built-in source.
@@ -55,41 +61,31 @@ INCIDENCE_INPUT = "incidence_deg"
 
 
 def available_rule_sets() -> list[str]:
-    """Names of the shipped certainty rule sets (``fusion/rules/*.toml``)."""
-    return sorted(p.stem for p in RULES_DIR.glob("*.toml"))
-
-
-def rule_set_path(name_or_path: str | Path) -> Path:
-    """The TOML file of a rule set given by name (shipped) or path."""
-    p = Path(name_or_path)
-    if p.suffix == ".toml":
-        if not p.is_file():
-            raise InputError("certainty_rules", f"file {p} does not exist")
-        return p
-    p = RULES_DIR / f"{name_or_path}.toml"
-    if not p.is_file():
-        raise InputError("certainty_rules", f"no rule set {str(name_or_path)!r} (shipped: "
-                                            f"{available_rule_sets()}; or give a .toml path)")
-    return p
-
-
-@lru_cache(maxsize=64)
-def _load(path: str, mtime: float) -> RuleBase:
-    rb = RuleBase.from_toml(Path(path))
-    lo, hi = rb.output.range
-    if lo < 0 or hi > 1:
-        raise InputError(f"{path}: output.range", f"certainty must lie in [0, 1], got {(lo, hi)}")
-    return rb
+    """Names of the shipped certainty rules (``fusion/rules/*.toml``)."""
+    return CERTAINTY_RULES.names()
 
 
 def load_certainty_rules(name_or_path: str | Path) -> RuleBase:
-    """Load (and cache) a certainty rule set by name (``"camera"``...) or TOML path."""
-    p = rule_set_path(name_or_path).resolve()
-    return _load(str(p), p.stat().st_mtime)
+    """Load the certainty rules of a sensor by shipped name (``"camera"``...) or TOML path.
+
+    Raises
+    ------
+    InputError
+        An unknown name or unreadable file (:meth:`landsight.core.rulefiles.RuleFolder.load`),
+        or an output range outside [0, 1].
+    """
+    rf = CERTAINTY_RULES.load(name_or_path)
+    rb = RuleBase.from_dict(rf.data)
+    lo, hi = rb.output.range
+    if lo < 0 or hi > 1:
+        raise InputError(f"{rf.path}: output.range", f"{CERTAINTY_RULES.label(rf.name)}: "
+                                                     f"certainty must lie in [0, 1], got "
+                                                     f"{(lo, hi)}")
+    return rb
 
 
 def rule_set_name(sensor: str, family: str = "paper") -> str:
-    """The rule set a sensor uses in a rule-set family.
+    """The certainty rules a sensor uses in a rule-set family.
 
     ``"paper"``: the sensor's own name (``camera``, ``lidar``, ``radar``...).
     ``"sun-aware"``: ``camera_sun`` for the camera, the sensor's own name otherwise.
@@ -130,7 +126,7 @@ def local_incidence_deg(slope_deg, aspect_deg, sun_elevation_deg: float,
 
 def certainty_inputs(rules: RuleBase, altitude_m: float, context: Mapping | None = None,
                      layers: Mapping | None = None) -> dict:
-    """Gather the inputs a certainty rule set needs.
+    """Gather the inputs a sensor's certainty rules need.
 
     Sources, in order: ``altitude_m`` from the on-board altitude; ``context`` (scalars
     or arrays on the map's grid, e.g. ``sun_elevation_deg``); ``layers`` of the aligned
@@ -155,20 +151,20 @@ def certainty_inputs(rules: RuleBase, altitude_m: float, context: Mapping | None
         elif name == INCIDENCE_INPUT and SUN_ELEVATION_INPUT in context:
             out[name] = 90.0 - np.asarray(context[SUN_ELEVATION_INPUT], dtype=np.float64)
         else:
-            raise InputError(name, f"certainty rule set {rules.name!r} needs input {name!r}: "
-                                   "give it in the sensor's context (e.g. --sun-elevation) "
-                                   "or as a map layer")
+            raise InputError(name, f"{CERTAINTY_RULES.label(rules.name)} need input "
+                                   f"{name!r}: give it in the sensor's context (e.g. "
+                                   "--sun-elevation) or as a map layer")
     return out
 
 
 def certainty_factor(rules: RuleBase, inputs: Mapping, unknown: np.ndarray | None = None,
                      shape: tuple[int, ...] | None = None) -> np.ndarray:
-    """Certainty factor ``beta`` per cell from a rule set, with the unknown-cell rule.
+    """Certainty factor ``beta`` per cell from certainty rules, with the unknown-cell rule.
 
     Parameters
     ----------
     rules : RuleBase
-        A certainty rule set (output on [0, 1]).
+        Certainty rules (output on [0, 1]).
     inputs : dict of input name to float or ndarray
         Scalars or arrays broadcastable to ``shape``.
     unknown : ndarray of bool, optional

@@ -77,7 +77,8 @@ class NoSiteError(Exception):
         super().__init__(f"{reason}: {message}")
 
     def to_dict(self) -> dict:
-        return {"error": self.reason, "reason": self.message, **self.details}
+        """JSON-ready ``{"reason", "message", **details}`` (the attributes of the same names)."""
+        return {**self.details, "reason": self.reason, "message": self.message}
 
 
 @dataclass(frozen=True)

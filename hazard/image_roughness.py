@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.hazard.maps import unknown_mask
 
 #: Project default (not the paper's): smallest valid share of a window's pixels.
 DEFAULT_MIN_VALID_FRACTION = 0.25
@@ -68,12 +69,7 @@ def intensity_std(intensity: np.ndarray, window_px: int | tuple[int, int],
         raise InputError("window_px", f"window {(n, m)} is larger than the image {img.shape}")
     if not (0.0 < min_valid_fraction <= 1.0):
         raise InputError("min_valid_fraction", f"must be in (0, 1], got {min_valid_fraction!r}")
-    unk = np.zeros(img.shape, bool) if unknown is None else np.asarray(unknown, dtype=bool)
-    if unk.shape != img.shape:
-        raise InputError("unknown", f"shape {unk.shape} differs from the image {img.shape}")
-    unk = unk | ~np.isfinite(img)
-    if unk.all():
-        raise InputError("intensity", "has no valid pixel (all UNKNOWN or NaN)")
+    unk = unknown_mask(img, unknown, "the image", field="intensity", cell="pixel")
     valid = ~unk
     border = cv2.BORDER_CONSTANT
     if unk.any():

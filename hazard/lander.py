@@ -35,14 +35,16 @@ Named presets live in ``hazard/landers/*.toml``, each with its public source
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from landsight.core.errors import InputError, require_range
+from landsight.core.rulefiles import RuleFolder
 
-#: Folder of the shipped lander presets.
-LANDERS_DIR = Path(__file__).resolve().parent / "landers"
+#: The shipped lander presets.
+LANDER_PRESETS = RuleFolder("landsight.hazard.landers", kind="preset", field="lander")
+#: Their folder (a study's input-file digests cover every file in it).
+LANDERS_DIR = LANDER_PRESETS.path
 #: Pad diameter as a fraction of the plate diameter when none is given (project default;
 #: 0.5 m pads on a 4 m plate, the ratio of the 3.4 m / 0.5 m reference lander rounded).
 DEFAULT_PAD_FRACTION = 0.125
@@ -217,7 +219,7 @@ LANDER_KEYS = tuple(f.name for f in fields(LanderSpec))
 
 def available_landers() -> list[str]:
     """Names of the shipped presets."""
-    return sorted(p.stem for p in LANDERS_DIR.glob("*.toml"))
+    return LANDER_PRESETS.names()
 
 
 def load_lander(name_or_path: str | Path, **overrides) -> LanderSpec:
@@ -234,25 +236,16 @@ def load_lander(name_or_path: str | Path, **overrides) -> LanderSpec:
     Raises
     ------
     InputError
-        Unknown preset, unreadable file, unknown key or a value out of range.
+        Unknown preset, unreadable file (:meth:`landsight.core.rulefiles.RuleFolder.load`),
+        unknown key or a value out of range.
     """
-    p = Path(name_or_path)
-    if p.suffix != ".toml" and not p.exists():
-        p = LANDERS_DIR / f"{name_or_path}.toml"
-        if not p.is_file():
-            raise InputError("lander", f"no preset {str(name_or_path)!r} (available: "
-                                       f"{', '.join(available_landers())}) and no such file")
-    elif not p.is_file():
-        raise InputError("lander", f"file {p} does not exist")
-    try:
-        data = tomllib.loads(p.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError("lander", f"{p} is not valid TOML ({exc})") from None
+    rf = LANDER_PRESETS.load(name_or_path)
+    data = rf.data
     unknown = sorted(set(data) - set(LANDER_KEYS))
     if unknown:
-        raise InputError(f"lander.{unknown[0]}", f"unknown key in {p.name} (allowed: "
+        raise InputError(f"lander.{unknown[0]}", f"unknown key in {rf.path.name} (allowed: "
                                                  f"{', '.join(LANDER_KEYS)})")
-    data.setdefault("name", p.stem)
+    data.setdefault("name", rf.name)
     if data.get("pad_angles_deg") is not None:
         data["pad_angles_deg"] = tuple(data["pad_angles_deg"])
     spec = LanderSpec(**data)

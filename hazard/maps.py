@@ -4,22 +4,68 @@ Values follow the paper's display convention (Howard & Seraji 2004, Fig. 2):
 gray levels 0..255, 255 = safe (light), 0 = unsafe (black). Cells a sensor did
 not observe, or where no rule fired, are UNKNOWN: a boolean mask, never a gray
 level. The same type carries the fused F-hazard map (with a certainty layer).
+
+Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes a map as EXR (and its
+:meth:`HazardMap.preview` as PNG) and reads it back.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from landsight.core.errors import InputError
-from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from landsight.core.png import write_png
 from landsight.scenes.grid import GeoGrid
 
 HAZARD_MIN = 0.0
 HAZARD_MAX = 255.0
+#: Colour (B, G, R) of UNKNOWN cells in previews: a dim red, never mistaken for a hazard
+#: level of the gray scale.
+UNKNOWN_BGR = (40, 40, 120)
+
+
+def unknown_mask(values: np.ndarray, unknown: np.ndarray | None, of: str,
+                 field: str | None = None, cell: str = "cell") -> np.ndarray:
+    """The UNKNOWN cells of a 2-D array: those of ``unknown`` and the non-finite values.
+
+    Parameters
+    ----------
+    values : ndarray (rows, cols)
+        The array (elevations, intensities...).
+    unknown : array_like of bool (rows, cols) or None
+        UNKNOWN cells given with it (None: none).
+    of : str
+        How the shape error names ``values`` (``"the image"``, ``"elevation"``).
+    field : str, optional
+        When given, an array without a known cell is an error naming this field.
+    cell : str
+        What one cell is called in that error (``"cell"``, ``"pixel"``).
+
+    Returns
+    -------
+    ndarray of bool (rows, cols)
+
+    Raises
+    ------
+    InputError
+        ``unknown`` of another shape; with ``field``, no known cell.
+    """
+    unk = np.zeros(values.shape, bool) if unknown is None else np.asarray(unknown, dtype=bool)
+    if unk.shape != values.shape:
+        raise InputError("unknown", f"shape {unk.shape} differs from {of} {values.shape}")
+    unk = unk | ~np.isfinite(values)
+    if field is not None and unk.all():
+        raise InputError(field, f"has no valid {cell} (all UNKNOWN or NaN)")
+    return unk
+
+
+def gray_preview(gray: np.ndarray, unknown: np.ndarray) -> np.ndarray:
+    """A uint8 gray image as BGR, shape (rows, cols, 3), UNKNOWN cells in
+    :data:`UNKNOWN_BGR`."""
+    bgr = np.stack([gray, gray, gray], axis=-1)
+    bgr[unknown] = UNKNOWN_BGR
+    return bgr
 
 
 class UnknownMasked:
@@ -83,37 +129,7 @@ class HazardMap(UnknownMasked):
         object.__setattr__(self, "value", v)
         object.__setattr__(self, "unknown", u)
 
-    # --- files ----------------------------------------------------------------------
-    def write(self, path: str | Path, value_channel: str = "T",
-              compression: str = DEFAULT_COMPRESSION) -> Path:
-        """Write ``value_channel``, ``unknown`` and the layers; grid and metadata in the
-        header; ``compression`` one of :data:`landsight.core.exr.COMPRESSIONS`."""
-        ch = {value_channel: self.value, "unknown": self.unknown.astype(np.float32)}
-        for k, layer in self.layers.items():
-            ch[k] = np.asarray(layer, dtype=np.float32)
-        meta = {"grid": self.grid.to_dict(), "sensor": self.sensor, "metadata": self.metadata,
-                "value_channel": value_channel}
-        return write_exr(path, ch, meta, compression=compression)
-
-    @classmethod
-    def read(cls, path: str | Path, value_channel: str | None = None) -> HazardMap:
-        """Read a map written by :meth:`write` (``value_channel`` default: as recorded)."""
-        ch, meta = read_exr(path)
-        if "grid" not in meta:
-            raise InputError(str(path), "EXR header has no landsight grid (not a hazard map)")
-        name = value_channel or meta.get("value_channel", "T")
-        if name not in ch:
-            raise InputError(str(path), f"has no channel {name!r} (channels: {sorted(ch)})")
-        unknown = ch.pop("unknown", np.zeros_like(ch[name])) > 0.5
-        value = ch.pop(name)
-        return cls(value=value, unknown=unknown, grid=GeoGrid.from_dict(meta["grid"]),
-                   sensor=meta.get("sensor", "unknown"), layers=ch,
-                   metadata=meta.get("metadata", {}))
-
-    def to_png(self, path: str | Path) -> Path:
-        """Paper gray scale (255 light = safe); UNKNOWN drawn in a dim red so it is never
-        mistaken for a hazard level."""
-        gray = np.clip(self.value, 0, 255).astype(np.uint8)
-        bgr = np.stack([gray, gray, gray], axis=-1)
-        bgr[self.unknown] = (40, 40, 120)
-        return write_png(path, bgr)
+    def preview(self) -> np.ndarray:
+        """The map as a uint8 BGR image, shape (rows, cols, 3): the paper's gray scale
+        (255 light = safe), UNKNOWN in :data:`UNKNOWN_BGR`."""
+        return gray_preview(np.clip(self.value, 0, 255).astype(np.uint8), self.unknown)

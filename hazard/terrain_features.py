@@ -42,6 +42,7 @@ import cv2
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.hazard.maps import unknown_mask
 
 ROUGHNESS_METHODS = ("max", "rms", "max_exact")
 #: Project default (not the paper's): smallest valid share of a window's cells.
@@ -114,12 +115,7 @@ def _check_inputs(elevation_m, unknown, cell_size_m, n):
         raise InputError("elevation_m", f"must be 2-D, got shape {z.shape}")
     if not (np.isfinite(cell_size_m) and cell_size_m > 0):
         raise InputError("cell_size_m", f"must be a finite number > 0, got {cell_size_m!r}")
-    unk = np.zeros(z.shape, bool) if unknown is None else np.asarray(unknown, dtype=bool)
-    if unk.shape != z.shape:
-        raise InputError("unknown", f"shape {unk.shape} differs from elevation {z.shape}")
-    unk = unk | ~np.isfinite(z)
-    if unk.all():
-        raise InputError("elevation_m", "has no valid cell (all UNKNOWN or NaN)")
+    unk = unknown_mask(z, unknown, "elevation", field="elevation_m")
     if n > min(z.shape):
         raise InputError("window_m", f"window of {n} cells is larger than the map {z.shape}")
     return z, unk

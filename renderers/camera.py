@@ -57,6 +57,11 @@ DEFAULT_IFOV_MRAD = 1.25
 DEFAULT_SIZE_PX = 1024
 #: Integrators that may be asked for by name.
 INTEGRATORS = ("direct", "path")
+#: Valid ranges, inclusive, of the image side (px), samples per pixel and path length:
+#: the study config and the CLI read them from here.
+RESOLUTION_PX_RANGE = (1, 16384)
+SPP_RANGE = (1, 65536)
+MAX_DEPTH_RANGE = (1, 64)
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,7 @@ class CameraModel:
     Parameters
     ----------
     width_px, height_px : int
-        Image size in pixels, each >= 1.
+        Image size in pixels, each in :data:`RESOLUTION_PX_RANGE`.
     ifov_mrad : float
         Instantaneous field of view, mrad per pixel; the full horizontal field of view
         is ``width_px * ifov_mrad`` (must stay below 180 deg).
@@ -77,10 +82,11 @@ class CameraModel:
     ifov_mrad: float = DEFAULT_IFOV_MRAD
 
     def __post_init__(self) -> None:
+        lo, hi = RESOLUTION_PX_RANGE
         for name in ("width_px", "height_px"):
             v = getattr(self, name)
-            if int(v) != v or v < 1:
-                raise InputError(name, f"must be an integer >= 1, got {v!r}")
+            if int(v) != v or not lo <= v <= hi:
+                raise InputError(name, f"must be an integer in [{lo}, {hi}], got {v!r}")
             object.__setattr__(self, name, int(v))
         require_range("ifov_mrad", self.ifov_mrad, 0.0, None, low_inclusive=False)
         fov = self.width_px * self.ifov_mrad * 1e-3
@@ -146,15 +152,18 @@ class RenderSettings:
     max_depth: int = 3
 
     def __post_init__(self) -> None:
-        if int(self.spp) != self.spp or self.spp < 1:
-            raise InputError("spp", f"must be an integer >= 1, got {self.spp!r}")
+        lo, hi = SPP_RANGE
+        if int(self.spp) != self.spp or not lo <= self.spp <= hi:
+            raise InputError("spp", f"must be an integer in [{lo}, {hi}], got {self.spp!r}")
         if int(self.seed) != self.seed or not 0 <= self.seed < 2**32:
             raise InputError("seed", f"must be an integer in [0, 2**32), got {self.seed!r}")
         if self.integrator not in INTEGRATORS:
             raise InputError("integrator", f"must be one of {', '.join(INTEGRATORS)}, "
                                            f"got {self.integrator!r}")
-        if int(self.max_depth) != self.max_depth or self.max_depth < 1:
-            raise InputError("max_depth", f"must be an integer >= 1, got {self.max_depth!r}")
+        lo, hi = MAX_DEPTH_RANGE
+        if int(self.max_depth) != self.max_depth or not lo <= self.max_depth <= hi:
+            raise InputError("max_depth", f"must be an integer in [{lo}, {hi}], "
+                                          f"got {self.max_depth!r}")
         object.__setattr__(self, "spp", int(self.spp))
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "max_depth", int(self.max_depth))

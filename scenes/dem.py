@@ -150,7 +150,8 @@ def _degrees_message(path: Path, ds) -> str:
 def save_geotiff(path: str | os.PathLike, array: np.ndarray, grid: GeoGrid,
                  nodata_mask: np.ndarray | None = None, crs=None, dtype: str = "float32",
                  nodata: float | None = None) -> Path:
-    """Write a 2-D map as a single-band GeoTIFF (atomic replace, 0644 under umask 022).
+    """Write a 2-D map on a grid as a single-band GeoTIFF
+    (:func:`landsight.core.geotiff.write_geotiff`: atomic, the permissions of every product).
 
     Float32 by default with NaN nodata; ``dtype="uint8"`` writes bytes with the
     ``nodata`` value given (required then) for the cells under ``nodata_mask``.
@@ -185,11 +186,8 @@ def save_geotiff(path: str | os.PathLike, array: np.ndarray, grid: GeoGrid,
         Wrong array shape or dimensionality, bad mask shape, bad CRS, or a
         missing output folder.
     """
-    import rasterio
-    from rasterio.crs import CRS
-    from rasterio.errors import CRSError
+    from landsight.core.geotiff import write_geotiff
 
-    p = Path(path)
     a = np.asarray(array)
     if a.ndim != 2:
         raise InputError("array", f"must be 2-D, got {a.ndim}-D")
@@ -212,19 +210,4 @@ def save_geotiff(path: str | os.PathLike, array: np.ndarray, grid: GeoGrid,
         m = np.asarray(nodata_mask, dtype=bool)
         grid.check_array(m, "nodata_mask")
         out[m] = fill
-    crs_obj = None
-    if crs is not None:
-        try:
-            crs_obj = crs if isinstance(crs, CRS) else CRS.from_user_input(crs)
-        except CRSError as err:
-            raise InputError("crs", f"not a valid coordinate reference system: {err}") from None
-    if not p.parent.is_dir():
-        raise InputError("path", f"folder '{p.parent}' does not exist")
-    from landsight.core.atomic import atomic_path
-
-    with atomic_path(p, suffix=".tmp.tif") as tmp, rasterio.open(
-            tmp, "w", driver="GTiff", width=grid.cols, height=grid.rows, count=1, dtype=dtype,
-            transform=grid.to_affine(), crs=crs_obj, nodata=nodata, compress="deflate",
-            predictor=3 if dtype == "float32" else 1) as ds:
-        ds.write(out, 1)
-    return p
+    return write_geotiff(path, out, grid.to_affine(), crs=crs, nodata=nodata)

@@ -15,9 +15,10 @@ georeferenced grid, deterministically from a seed:
 They are applied in that order: relief, cliff and craters add up; rocks are
 draped on the result. The label raster follows :mod:`landsight.scenes.terrain`
 (ground 0, crater ``CRATER_LABEL_BASE + j``, rock ``ROCK_LABEL_BASE + i``,
-rocks drawn over craters). Each component draws from its own random stream
-(``SeedSequence(seed, spawn_key=(i,))``), so switching one component off or
-changing its parameters leaves the others' draws unchanged.
+rocks drawn over craters). Each component draws from its own named random stream
+(``terrain.relief``, ``terrain.craters``, ``terrain.rocks`` of :mod:`landsight.core.rng`),
+so switching one component off or changing its parameters leaves the others' draws
+unchanged.
 
 The terrain kinds of :func:`generate` and all their numbers are this
 project's choice (the paper gives none); see :func:`kind_components`.
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.core.rng import rng_stream
 from landsight.scenes.cliff import CliffWall, cliff_elevation
 from landsight.scenes.craters import CraterPopulation, add_craters, sample_craters
 from landsight.scenes.grid import GeoGrid
@@ -46,22 +48,21 @@ __all__ = [
 #: The terrain kinds :func:`generate` knows ("default" plus the paper's testbed types).
 TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 
+#: Cells per side a procedural terrain may have, inclusive: the study config, the CLI
+#: and :func:`generate` all check against this (memory is checked separately).
+SIZE_CELLS_RANGE = (2, 16384)
+
 #: Smallest crater diameter, in cells, that a kind's default population keeps.
 MIN_CRATER_CELLS = 4.0
 
 _COMPONENTS = {"relief": FractalRelief, "craters": CraterPopulation, "rocks": RockPopulation,
                "cliff": CliffWall}
-_STREAM = {"relief": 0, "craters": 1, "rocks": 2}
 
 
 def _check_seed(seed: Any) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError("--seed", f"must be an integer >= 0, got {seed!r}")
     return int(seed)
-
-
-def _rng(seed: int, component: str) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAM[component],)))
 
 
 def compose(grid: GeoGrid, seed: int = 0, relief: FractalRelief | None = None,
@@ -101,18 +102,19 @@ def compose(grid: GeoGrid, seed: int = 0, relief: FractalRelief | None = None,
     if grid.rows < 2 or grid.cols < 2:
         raise InputError("shape", f"terrain must be at least 2 x 2 cells, got {grid.shape}")
     z = (np.zeros(grid.shape) if relief is None
-         else fractal_relief(grid.shape, grid.cell_size_m, relief, _rng(seed, "relief")))
+         else fractal_relief(grid.shape, grid.cell_size_m, relief,
+                             rng_stream(seed, "terrain.relief")))
     labels = np.full(grid.shape, GROUND_LABEL, dtype=np.int32)
     if cliff is not None:
         x, y = grid.meshgrid()
         z = z + cliff_elevation(x, y, cliff, grid.center_m)
     crater_table = empty_craters()
     if craters is not None:
-        crater_table = sample_craters(grid, craters, _rng(seed, "craters"))
+        crater_table = sample_craters(grid, craters, rng_stream(seed, "terrain.craters"))
         z, labels = add_craters(z, labels, grid, crater_table, craters)
     rock_table = empty_rocks()
     if rocks is not None:
-        rock_table = sample_rocks(grid, rocks, _rng(seed, "rocks"))
+        rock_table = sample_rocks(grid, rocks, rng_stream(seed, "terrain.rocks"))
         z, labels = add_rocks(z, labels, grid, rock_table)
     metadata = {
         "generator": "landsight.scenes.procedural",
@@ -206,7 +208,7 @@ def generate(kind: str = "default", seed: int = 0, size_cells: int = 256,
     seed : int
         Non-negative seed; same seed, same arrays.
     size_cells : int
-        Cells per side, in [2, 16384]. Default 256 (128 m at 0.5 m cells).
+        Cells per side, in :data:`SIZE_CELLS_RANGE`. Default 256 (128 m at 0.5 m cells).
     cell_size_m : float
         Cell edge, metres, > 0. Default 0.5.
     **overrides
@@ -229,8 +231,9 @@ def generate(kind: str = "default", seed: int = 0, size_cells: int = 256,
     if not isinstance(kind, str) or kind not in TERRAIN_KINDS:
         raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, got {kind!r}")
     if (isinstance(size_cells, bool) or not isinstance(size_cells, int | np.integer)
-            or not 2 <= size_cells <= 16384):
-        raise InputError("size_cells", f"must be an integer in [2, 16384], got {size_cells!r}")
+            or not SIZE_CELLS_RANGE[0] <= size_cells <= SIZE_CELLS_RANGE[1]):
+        raise InputError("size_cells", f"must be an integer in [{SIZE_CELLS_RANGE[0]}, "
+                                       f"{SIZE_CELLS_RANGE[1]}], got {size_cells!r}")
     cell_size_m = require_range("cell_size_m", cell_size_m, 0.0, None, low_inclusive=False)
     seed = _check_seed(seed)
     unknown = sorted(set(overrides) - set(_COMPONENTS))

@@ -40,9 +40,8 @@ from __future__ import annotations
 import itertools
 import math
 import sys
-import tomllib
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +49,21 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.hazard.classes import SITE_THRESHOLD
 from landsight.hazard.lander import LanderSpec
+from landsight.hazard.rulebases import rule_base_file
+from landsight.studies.calibrate_cases import (
+    KINDS,
+    LIDAR_BEAMS,
+    LIDAR_FOV_DEG,
+    TERRAIN_CELL_M,
+    TERRAIN_CELLS,
+    Case,
+    CaseData,
+    calibration_suite,
+    case_data,
+    held_out_suite,
+    quick_suites,
+)
+from landsight.studies.rulebase_toml import rule_base_toml, wrap_header
 
 #: Smallest precision of the landable calls on every calibration kind (0.98 held out,
 #: with a margin), and how far below the best reachable the floor may go when no set
@@ -61,123 +75,6 @@ DEFAULT_NOISE_M = 0.05
 #: Grid of the set breakpoints, in units of the limit.
 U_GRID = tuple(round(0.1 * k, 2) for k in range(2, 10))
 V_STEPS = (0.1, 0.2, 0.3, 0.4)
-#: Lidar of the calibration (the study defaults but a 30 deg field of view).
-LIDAR_BEAMS = 96
-LIDAR_FOV_DEG = 30.0
-TERRAIN_CELLS = 384
-TERRAIN_CELL_M = 0.5
-
-
-@dataclass(frozen=True)
-class Case:
-    """One calibration or validation case."""
-
-    kind: str
-    seed: int
-    altitude_m: float
-    noise_m: float
-    rocks_k: float | None = None  # a mixture: this rock abundance added to the kind
-    dem: str | None = None
-
-    @property
-    def label(self) -> str:
-        what = f"dem:{Path(self.dem).parent.name}" if self.dem else self.kind
-        mix = f"+rocks{self.rocks_k:g}" if self.rocks_k else ""
-        return f"{what}{mix} seed={self.seed} h={self.altitude_m:g} m noise={self.noise_m:g} m"
-
-    @property
-    def group(self) -> str:
-        """Terrain kind the targets are reported per."""
-        if self.dem:
-            return f"dem:{Path(self.dem).parent.name}"
-        return self.kind + (f"+rocks{self.rocks_k:g}" if self.rocks_k else "")
-
-
-KINDS = ("default", "rockfield", "craters", "cliff", "flat")
-
-
-def calibration_suite() -> list[Case]:
-    """Every kind, two seeds, two altitudes, three noise levels (60 cases)."""
-    return [Case(k, s, a, n) for k in KINDS for s in (11, 12) for a in (100.0, 200.0)
-            for n in (0.03, 0.05, 0.10)]
-
-
-def held_out_suite(dems: Sequence[str | Path] = ()) -> list[Case]:
-    """Other seeds at the default noise (and 0.03/0.10 for the false-alarm ratio), rock
-    mixtures of two other kinds, and real DEMs (e.g. the Gale HiRISE DEM) if given."""
-    cases = [Case(k, s, 150.0, n) for k in KINDS for s in (21, 22) for n in (0.03, 0.05, 0.10)]
-    cases += [Case("craters", 23, 150.0, 0.05, rocks_k=0.12),
-              Case("cliff", 24, 150.0, 0.05, rocks_k=0.08)]
-    cases += [Case("dem", 0, 150.0, 0.05, dem=str(Path(d).resolve())) for d in dems]
-    return cases
-
-
-@dataclass(frozen=True, eq=False)
-class CaseData:
-    """A case's plane-fit characteristics, contact truth and masks on the lidar grid."""
-
-    case: Case
-    slope_deg: np.ndarray
-    roughness_m: np.ndarray
-    unknown: np.ndarray
-    truth_safe: np.ndarray
-    evaluated: np.ndarray  # truth known and the lidar map knows the whole footprint
-    grid: object
-    elevation: object = field(repr=False, default=None)
-    noise: np.ndarray | None = field(repr=False, default=None)
-
-
-def _terrain(case: Case):
-    from landsight.scenes.procedural import generate
-    from landsight.scenes.source import load_terrain
-
-    if case.dem:
-        return load_terrain(dem=case.dem)
-    over = {"rocks": {"k": case.rocks_k}} if case.rocks_k else {}
-    if case.rocks_k and case.kind in ("craters", "cliff"):
-        from landsight.scenes.rocks import RockPopulation
-
-        over = {"rocks": RockPopulation(k=case.rocks_k)}
-    return generate(case.kind, seed=case.seed, size_cells=TERRAIN_CELLS,
-                    cell_size_m=TERRAIN_CELL_M, **over)
-
-
-def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> CaseData:
-    """Scan the case's terrain and compute what the fit needs (see module docstring);
-    the plane-fit window is ``window_fraction`` of the lander footprint."""
-    from landsight.fusion.resample import resample_map
-    from landsight.fusion.site import disc_kernel, footprint_minimum
-    from landsight.hazard.elevation_map import elevation_from_scan
-    from landsight.hazard.noise_roughness import cell_noise_m, roughness_beyond_noise
-    from landsight.hazard.terrain_features import terrain_features
-    from landsight.hazard.truth import ground_truth
-    from landsight.renderers.lidar import LidarModel, scan_lidar
-    from landsight.renderers.scene import build_scene
-    from landsight.scenes.pose import Pose
-    from landsight.studies.pipeline import CELLS_PER_BEAM_SPACING
-
-    terrain = _terrain(case)
-    truth = ground_truth(terrain, lander)
-    ts = build_scene(terrain)
-    cx, cy = terrain.grid.center_m
-    ground = float(np.median(terrain.elevation_m[terrain.valid_mask]))
-    model = LidarModel(rows=LIDAR_BEAMS, cols=LIDAR_BEAMS, fov_x_deg=LIDAR_FOV_DEG,
-                       fov_y_deg=LIDAR_FOV_DEG, noise_m=case.noise_m)
-    scan = scan_lidar(ts, Pose(cx, cy, ground + case.altitude_m), model, seed=case.seed)
-    spacing = 2 * case.altitude_m * math.tan(math.radians(LIDAR_FOV_DEG) / 2) / LIDAR_BEAMS
-    cell = max(terrain.grid.cell_size_m, CELLS_PER_BEAM_SPACING * spacing)
-    emap = elevation_from_scan(scan, cell_size_m=cell)
-    f = terrain_features(emap.elevation_m, cell, window_m=window_fraction * lander.footprint_m,
-                         unknown=emap.unknown)
-    noise = cell_noise_m(case.noise_m, emap.count)
-    rough = np.where(f.unknown, 0.0, roughness_beyond_noise(f.roughness_m, noise,
-                                                            f.window_cells))
-    on_grid = resample_map(truth.binary, emap.grid, "nearest")
-    truth_known = ~on_grid.unknown
-    kernel = disc_kernel(lander.footprint_m, cell)
-    whole = footprint_minimum((~f.unknown).astype(np.float32), kernel, 0.0) > 0.5
-    return CaseData(case, f.slope_deg, rough, f.unknown, truth_known & (on_grid.value > 127.5),
-                    truth_known & whole, emap.grid, elevation=emap, noise=noise)
 
 
 # --- the rule base as a function of (u, v) -------------------------------------------------
@@ -185,10 +82,9 @@ def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> C
 
 def table1_document(u_slope: float, v_slope: float, u_rough: float, v_rough: float,
                     base: Path | None = None) -> dict:
-    """The Table I rule base with the sets of the module docstring (TOML as a dict)."""
-    from landsight.hazard.rulebases import rule_base_path
-
-    d = tomllib.loads(Path(base or rule_base_path("table1-paper")).read_text())
+    """The Table I rule base with the sets of the module docstring (TOML as a dict), from
+    ``base`` (default: the shipped terrain rule base ``table1-paper``)."""
+    d = rule_base_file(base or "table1-paper").data
     for name, (u, v), sets in (("slope_deg", (u_slope, v_slope), ("FLAT", "SLOPED", "STEEP")),
                                ("roughness_m", (u_rough, v_rough),
                                 ("SMOOTH", "ROUGH", "ROCKY"))):
@@ -422,51 +318,6 @@ def targets_met(v: Validation) -> dict[str, bool]:
 # --- the rule-base file ------------------------------------------------------------------------
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int | float):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(type(v))
-
-
-def rule_base_toml(doc: dict, header: Sequence[str]) -> str:
-    """The rule base as TOML text, ``header`` as comment lines on top."""
-    lines = [f"# {h}".rstrip() for h in header]
-    for k in ("name", "description", "and_op", "implication", "aggregation", "defuzz"):
-        if k in doc:
-            lines.append(f"{k} = {_toml_value(doc[k])}")
-    for var, vd in doc["inputs"].items():
-        lines.append("")
-        lines.append(f"[inputs.{var}]")
-        for k, v in vd.items():
-            if k != "sets":
-                lines.append(f"{k} = {_toml_value(v)}")
-        lines.append(f"[inputs.{var}.sets]")
-        for name, sd in vd["sets"].items():
-            lines.append(f"{name} = {_toml_value(sd)}")
-    lines.append("")
-    lines.append("[output]")
-    for k, v in doc["output"].items():
-        if k != "sets":
-            lines.append(f"{k} = {_toml_value(v)}")
-    lines.append("[output.sets]")
-    for name, sd in doc["output"]["sets"].items():
-        lines.append(f"{name} = {_toml_value(sd)}")
-    for rule in doc["rules"]:
-        lines.append("")
-        lines.append("[[rules]]")
-        for k, v in rule.items():
-            lines.append(f"{k} = {_toml_value(v)}")
-    return "\n".join(lines) + "\n"
-
-
 def calibrated_document(f: Fit, held_out: Validation, paper: Validation,
                         held_out_cases: Sequence[Case], lander: LanderSpec) -> tuple[dict, str]:
     """The calibrated ``table1`` (dict and TOML text with the method in its header)."""
@@ -511,26 +362,6 @@ def calibrated_document(f: Fit, held_out: Validation, paper: Validation,
     return doc, rule_base_toml(doc, wrap_header(header))
 
 
-def wrap_header(lines: Sequence[str], width: int = 98) -> list[str]:
-    """Header lines cut at spaces to ``width`` characters, continuations indented."""
-    out = []
-    for h in lines:
-        while len(h) > width:
-            cut = h.rfind(" ", 0, width)
-            cut = cut if cut > 20 else width
-            out.append(h[:cut])
-            h = "  " + h[cut:].lstrip()
-        out.append(h)
-    return out
-
-
-def quick_suites() -> tuple[list[Case], list[Case]]:
-    """A small calibration and held-out pair (tests, trial runs): one case per kind."""
-    cal = [Case(k, 11, 150.0, 0.05) for k in ("default", "rockfield", "flat")]
-    held = [Case(k, 21, 150.0, n) for k in ("default", "rockfield") for n in (0.03, 0.05, 0.10)]
-    return cal, held
-
-
 def run_calibration(held_out_dems: Sequence[str | Path] = (), quick: bool = False,
                     lander: LanderSpec | None = None, progress: bool = False):
     """Build the suites' data, fit, validate both rule bases; return
@@ -561,9 +392,7 @@ def run_calibration(held_out_dems: Sequence[str | Path] = (), quick: bool = Fals
               disable=not (progress and sys.stderr.isatty()),
               leave=False) as fbar:
         f = fit(cal_data, lander, progress=fbar.update)
-    from landsight.hazard.rulebases import rule_base_path
-
-    paper_doc = tomllib.loads(rule_base_path("table1-paper").read_text())
+    paper_doc = rule_base_file("table1-paper").data
     v_cal = validate(held_data, table1_document(*f.params), "table1 (calibrated)", lander)
     v_paper = validate(held_data, paper_doc, "table1-paper", lander)
     doc, text = calibrated_document(f, v_cal, v_paper, held, lander)

@@ -29,7 +29,6 @@ import itertools
 import json
 import math
 import sys
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,14 +36,9 @@ import numpy as np
 
 from landsight.hazard.classes import SITE_THRESHOLD
 from landsight.hazard.lander import LanderSpec
-from landsight.studies.calibrate import (
-    PRECISION_SLACK,
-    TARGET_PRECISION,
-    Scores,
-    group_scores,
-    rule_base_toml,
-    wrap_header,
-)
+from landsight.hazard.rulebases import rule_base_file
+from landsight.studies.calibrate import PRECISION_SLACK, TARGET_PRECISION, Scores, group_scores
+from landsight.studies.rulebase_toml import rule_base_toml, wrap_header
 
 #: Grid of the first breakpoint and the spacing, in units of the white level.
 P_GRID = tuple(round(0.02 * k, 2) for k in range(1, 16))
@@ -136,9 +130,7 @@ def case_data(case: CameraCase, lander: LanderSpec) -> CameraData:
 
 
 def camera_document(p: float, d: float) -> dict:
-    from landsight.hazard.rulebases import rule_base_path
-
-    doc = tomllib.loads(rule_base_path("camera-paper").read_text())
+    doc = rule_base_file("camera-paper").data
     s = doc["inputs"]["intensity_std"]["sets"]
     s["SMOOTH"] = {"type": "left_shoulder", "points": [p, p + d]}
     s["ROUGH"] = {"type": "triangle", "points": [p, p + d, p + 2 * d]}
@@ -229,8 +221,6 @@ def run_camera_calibration(lander: LanderSpec | None = None, progress: bool = Fa
 def _run(lander: LanderSpec, progress: bool, quick: bool):
     from tqdm import tqdm
 
-    from landsight.hazard.rulebases import rule_base_path
-
     cal, held = calibration_suite(), held_out_suite()
     if quick:
         cal = [c for c in cal if c.seed == 11 and c.altitude_m == 100.0 and
@@ -250,8 +240,7 @@ def _run(lander: LanderSpec, progress: bool, quick: bool):
     f = fit(cal_d)
     doc = camera_document(f.p, f.d)
     v_cal = validate(held_d, doc, lander)
-    v_paper = validate(held_d, tomllib.loads(rule_base_path("camera-paper").read_text()),
-                       lander)
+    v_paper = validate(held_d, rule_base_file("camera-paper").data, lander)
     doc["name"] = "camera"
     doc["description"] = ("Howard & Seraji 2004 II-C: intensity roughness V -> T-hazard "
                           "(camera), sets calibrated against the lander-contact truth")

@@ -13,17 +13,19 @@ product, in the order the keys are written, each sample with a stable id.
 
 from __future__ import annotations
 
-import copy
 import math
 import tomllib
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from landsight.core.errors import InputError
+from landsight.renderers.camera import MAX_DEPTH_RANGE, RESOLUTION_PX_RANGE, SPP_RANGE
+from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
+from landsight.scenes.surface import REFLECTANCE_MODELS
 from landsight.studies.provenance import config_hash
+from landsight.studies.validation import format_validation_error
 
 SCHEMA_VERSION = 1
 SENSOR_NAMES = ("camera", "lidar", "radar")
@@ -31,7 +33,14 @@ SENSOR_NAMES = ("camera", "lidar", "radar")
 
 class _Strict(BaseModel):
     # strict: a TOML string or boolean is never read as a number ("80", true)
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True)
+    # allow_inf_nan: no key of a study takes NaN or an infinity (TOML can write both)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True,
+                              allow_inf_nan=False)
+
+
+def _within(bounds: tuple[int, int]):
+    """An integer in the model's inclusive ``(low, high)`` range (defined where the model is)."""
+    return Annotated[int, Field(ge=bounds[0], le=bounds[1])]
 
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -43,10 +52,10 @@ Angle = Annotated[float, Field(ge=-180, le=180)]
 class TerrainConfig(_Strict):
     """A procedural terrain (``kind`` + ``seed``) or a real DEM (``dem``), not both."""
 
-    kind: Literal["default", "rockfield", "craters", "cliff", "flat"] = "default"
+    kind: Literal[TERRAIN_KINDS] = "default"
     dem: str | None = None
-    seed: Annotated[int, Field(ge=0)] = 0
-    size_cells: Annotated[int, Field(ge=16, le=8192)] = 256
+    seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
+    size_cells: _within(SIZE_CELLS_RANGE) = 256
     cell_size_m: Annotated[float, Field(gt=0, le=100)] = 0.5
 
 
@@ -128,17 +137,19 @@ class MountConfig(_Strict):
 
 
 class CameraConfig(_Strict):
-    resolution_px: Annotated[int, Field(ge=8, le=8192)] = 512
+    resolution_px: _within(RESOLUTION_PX_RANGE) = 512
     fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
     ifov_mrad: Annotated[float, Field(gt=0, le=100)] | None = None
-    spp: Annotated[int, Field(ge=1, le=4096)] = 16
+    spp: _within(SPP_RANGE) = 16
     integrator: Literal["direct", "path"] = "direct"
+    #: Path length of the "path" integrator (3 = one bounce of interreflection).
+    max_depth: _within(MAX_DEPTH_RANGE) = 3
     albedo: Annotated[float, Field(ge=0, le=1)] = 0.25
     window_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     # radiometric fidelity (renderers.regolith / noise / exposure / optics); the defaults
     # reproduce the noise-free Lambertian camera
-    reflectance: Literal["lambert", "lommel-seeliger", "lunar-lambert", "hapke"] = "lambert"
+    reflectance: Literal[REFLECTANCE_MODELS] = "lambert"
     reflectance_params: dict[str, float | str] = {}
     regolith_preset: Literal["moon", "mars"] | None = None
     preset_albedo: bool = True  # with a preset: its albedo (true) or `albedo` (false)
@@ -174,6 +185,26 @@ class CameraConfig(_Strict):
         except InputError as exc:
             raise InputError(exc.field if exc.field in ("albedo", "regolith_preset")
                              else "reflectance_params", exc.message) from None
+        return self
+
+    @model_validator(mode="after")
+    def _intrinsics(self) -> CameraConfig:
+        from landsight.renderers.camera import DEFAULT_IFOV_MRAD, CameraModel
+
+        if self.fov_deg is not None and self.ifov_mrad is not None:
+            raise InputError("fov_deg", "give fov_deg or ifov_mrad, not both")
+        if self.fov_deg is None:
+            CameraModel(self.resolution_px, self.resolution_px,
+                        self.ifov_mrad or DEFAULT_IFOV_MRAD)  # field of view below 180 deg
+        # the jitter blur kernel spans the line of sight's travel over the exposure
+        ifov_mrad = (math.radians(self.fov_deg) * 1e3 / self.resolution_px if self.fov_deg
+                     else self.ifov_mrad or DEFAULT_IFOV_MRAD)
+        travel_px = ((self.jitter_rate_mrad_s + 3.0 * self.jitter_rms_mrad_s)
+                     * self.exposure_s / ifov_mrad)
+        if travel_px > self.resolution_px:
+            raise InputError("jitter_rate_mrad_s",
+                             f"blurs the line of sight over {travel_px:.3g} px in the exposure, "
+                             f"more than the {self.resolution_px} px image")
         return self
 
 
@@ -400,21 +431,6 @@ def input_file_digests(study: StudyConfig) -> dict[str, str]:
     return out
 
 
-def _format_validation_error(exc: ValidationError) -> InputError:
-    """The first pydantic error as one line: dotted key, then what is allowed."""
-    err = exc.errors()[0]
-    loc = ".".join(str(p) for p in err["loc"]) or "config"
-    cause = (err.get("ctx") or {}).get("error")
-    if isinstance(cause, InputError):  # a model's own check, naming its field
-        return InputError(f"{loc}.{cause.field}" if loc != "config" else cause.field,
-                          cause.message)
-    if err.get("type") == "extra_forbidden":
-        return InputError(loc, "unknown key (not allowed by the study schema)")
-    if err.get("type") == "missing":
-        return InputError(loc, "required key is missing")
-    return InputError(loc, f"{err['msg']}, got {err.get('input')!r}")
-
-
 def parse_study(data: dict) -> StudyConfig:
     """Validate a study document (already parsed TOML) strictly."""
     terrain = data.get("terrain") if isinstance(data, dict) else None
@@ -424,7 +440,7 @@ def parse_study(data: dict) -> StudyConfig:
     try:
         return StudyConfig.model_validate(data)
     except ValidationError as exc:
-        raise _format_validation_error(exc) from None
+        raise format_validation_error(exc, StudyConfig) from None
 
 
 def load_study(path: str | Path) -> StudyConfig:
@@ -460,139 +476,3 @@ def check_dem_paths(study: StudyConfig) -> None:
     for dem in sorted(d for d in dems if isinstance(d, str)):
         if not Path(dem).is_file():
             raise InputError("terrain.dem", f"file does not exist: {dem}")
-
-
-class Sample(BaseModel):
-    """One expanded point of the sweep."""
-
-    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
-
-    index: int
-    sample_id: str
-    overrides: dict[str, Any]
-    config: StudyConfig
-
-
-def _set_dotted(d: dict, key: str, value: Any) -> None:
-    parts = key.split(".")
-    cur = d
-    for p in parts[:-1]:
-        if not isinstance(cur, dict) or p not in cur:
-            raise InputError(f"sweep.{key}", f"no such key {p!r} in the study schema")
-        cur = cur[p]
-    if not isinstance(cur, dict) or parts[-1] not in cur:
-        raise InputError(f"sweep.{key}", f"no such key {parts[-1]!r} in the study schema")
-    cur[parts[-1]] = value
-
-
-def _sample_id(index: int, overrides: dict) -> str:
-    return f"s{index:04d}-{config_hash(overrides)[:8]}"
-
-
-#: Sweeps up to this many samples are validated sample by sample when they expand;
-#: larger ones validate every value of every key once (the other keys at their first
-#: value) and build a sample only when it is used.
-EAGER_VALIDATION_SAMPLES = 2000
-
-
-class Sweep(Sequence):
-    """The samples of a study's sweep, computed per index (a lazy cartesian product).
-
-    The order is that of :func:`itertools.product` over the sweep keys in the order they
-    are written (the last key varies fastest); ids and overrides cost no validation.
-    """
-
-    def __init__(self, study: StudyConfig, keys: list[str], value_lists: list[list]) -> None:
-        self.study = study
-        self.keys = keys
-        self.value_lists = value_lists
-        self._n = math.prod(len(v) for v in value_lists) if keys else 1
-        self._base = study.base_dict()
-        self._built: list[Sample] | None = None
-
-    def __len__(self) -> int:
-        return self._n
-
-    def overrides(self, index: int) -> dict[str, Any]:
-        """The swept values of sample ``index``."""
-        if not 0 <= index < self._n:
-            raise IndexError(index)
-        out, rest = {}, index
-        for k, vals in zip(reversed(self.keys), reversed(self.value_lists), strict=True):
-            rest, j = divmod(rest, len(vals))
-            out[k] = vals[j]
-        return {k: out[k] for k in self.keys}
-
-    def sample_id(self, index: int) -> str:
-        return _sample_id(index, self.overrides(index))
-
-    def build(self, index: int) -> Sample:
-        """Sample ``index`` with its fully validated config."""
-        overrides = self.overrides(index)
-        d = copy.deepcopy(self._base)
-        for k, v in overrides.items():
-            _set_dotted(d, k, v)
-        d["sweep"] = {}
-        try:
-            cfg = StudyConfig.model_validate(d)
-        except ValidationError as exc:
-            err = _format_validation_error(exc)
-            raise InputError(f"sweep: {err.field}", err.message) from None
-        return Sample(index=index, sample_id=_sample_id(index, overrides),
-                      overrides=overrides, config=cfg)
-
-    def __getitem__(self, index):
-        if isinstance(index, slice):
-            return [self[i] for i in range(*index.indices(self._n))]
-        if index < 0:
-            index += self._n
-        if self._built is not None:
-            return self._built[index]
-        return self.build(index)
-
-    def __iter__(self):
-        for i in range(self._n):
-            yield self[i]
-
-    def materialise(self) -> None:
-        """Build and validate every sample now (small sweeps: errors up front)."""
-        self._built = [self.build(i) for i in range(self._n)]
-
-
-def expand_sweep(study: StudyConfig) -> Sweep:
-    """The cartesian product of the sweep as a :class:`Sweep` (see there).
-
-    Raises
-    ------
-    InputError
-        A sweep key that is not in the schema, a value out of range (every sample of a
-        sweep up to ``EAGER_VALIDATION_SAMPLES``; beyond, every value of every key once),
-        more samples than ``max_samples``, or a sweep that expands to zero samples.
-    """
-    keys = list(study.sweep)
-    # the size first, from counts alone: a sweep of 1e15 values is refused at once
-    total = 1
-    for k in keys:
-        spec = study.sweep[k]
-        total *= spec.count() if isinstance(spec, RangeSpec) else len(spec)
-    if total > study.max_samples:
-        raise InputError("sweep", f"expands to {total:.4g} samples, more than max_samples = "
-                                  f"{study.max_samples:g} (raise max_samples to run it)")
-    value_lists = []
-    for k in keys:
-        spec = study.sweep[k]
-        vals = spec.values() if isinstance(spec, RangeSpec) else list(spec)
-        if not vals:
-            raise InputError(f"sweep.{k}", "expands to zero values; give at least one")
-        value_lists.append(vals)
-    sweep = Sweep(study, keys, value_lists)
-    if len(sweep) <= EAGER_VALIDATION_SAMPLES:
-        sweep.materialise()
-        return sweep
-    # every value of every key, with the other keys at their first value: each swept
-    # value meets its field and the checks across fields, without building the product
-    for pos, vals in enumerate(value_lists):
-        stride = math.prod(len(v) for v in value_lists[pos + 1:])
-        for j in range(len(vals)):
-            sweep.build(j * stride)
-    return sweep

@@ -18,17 +18,25 @@ import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.core.rng import part_seed, rng_stream
 from landsight.scenes.grid import GeoGrid
-from landsight.scenes.pose import Attitude, Mount, Pose
-from landsight.scenes.source import load_terrain
+from landsight.scenes.pose import Attitude, Pose
 from landsight.scenes.sun import Sun
 from landsight.scenes.surface import Surface
 from landsight.scenes.terrain import Terrain
-from landsight.studies.config import MountConfig, Sample, StudyConfig, TerrainConfig
+from landsight.studies import build
+from landsight.studies.config import StudyConfig, TerrainConfig
+from landsight.studies.sweep import Sample
+
+if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
+    from landsight.hazard.lander import LanderSpec
+    from landsight.hazard.truth import TruthMaps
+    from landsight.renderers.scene import TerrainScene
 
 #: A lidar/radar elevation cell spans this many beam spacings on the ground (project default).
 CELLS_PER_BEAM_SPACING = 1.0
@@ -42,13 +50,7 @@ def sample_seed(study_seed: int, index: int) -> int:
 
 def make_terrain(cfg: TerrainConfig) -> Terrain:
     """The study's terrain: a procedural kind with its seed, or a real DEM."""
-    return load_terrain(cfg.kind, cfg.dem, seed=cfg.seed, size_cells=cfg.size_cells,
-                        cell_size_m=cfg.cell_size_m)
-
-
-def make_mount(cfg: MountConfig) -> Mount:
-    return Mount(cfg.offset_x_m, cfg.offset_y_m, cfg.offset_z_m,
-                 Attitude(cfg.roll_deg, cfg.pitch_deg, cfg.yaw_deg))
+    return build.terrain(cfg)
 
 
 def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
@@ -57,7 +59,8 @@ def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
     ground_z = float(np.median(terrain.elevation_m[terrain.valid_mask]))
     jitter = np.zeros(3)
     if sc.attitude_jitter_deg > 0:
-        jitter = np.random.default_rng([seed, 17]).normal(0.0, sc.attitude_jitter_deg, 3)
+        jitter = rng_stream(seed, "spacecraft.attitude_jitter").normal(
+            0.0, sc.attitude_jitter_deg, 3)
     att = Attitude(sc.roll_deg + jitter[0], sc.pitch_deg + jitter[1], sc.yaw_deg + jitter[2])
     return Pose(sc.x_m, sc.y_m, ground_z + sc.altitude_m, att)
 
@@ -76,32 +79,16 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
     from landsight.hazard.thazard import camera_hazard
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import render_frame
     from landsight.renderers.frame import write_frame, write_preview_png
 
     cc = config.sensors.camera
-    if cc.fov_deg is not None:
-        cam = CameraModel.from_fov(cc.fov_deg, cc.resolution_px)
-    elif cc.ifov_mrad is not None:
-        cam = CameraModel(cc.resolution_px, cc.resolution_px, cc.ifov_mrad)
-    else:
-        cam = CameraModel(cc.resolution_px, cc.resolution_px)
-    mount = make_mount(cc.mount)
+    cam = build.camera(cc)
+    mount = build.mount(cc.mount)
     pose = mount.sensor_pose(sc_pose)
-    from landsight.renderers.exposure import ExposureControl
-    from landsight.renderers.noise import NoiseModel
-    from landsight.renderers.optics import JitterModel, Optics
-    from landsight.renderers.sensor_model import SensorModel
-
-    noise = (NoiseModel(cc.gain_e_per_dn, cc.read_noise_e, cc.dark_current_e_s, cc.full_well_e,
-                        cc.prnu, cc.dsnu_e_s, fpn_seed=cc.fpn_seed) if cc.noise else None)
-    jitter = JitterModel(cc.jitter_rate_mrad_s, cc.jitter_direction_deg, cc.jitter_rms_mrad_s,
-                         cc.jitter_corner_hz, seed=seed)
-    optics = Optics(cc.psf, cc.psf_sigma_px, cc.airy_radius_px, jitter if jitter.active else None)
-    frame = render_frame(ts, cam, pose, sensor=SensorModel(exposure_s=cc.exposure_s),
-                         settings=RenderSettings(spp=cc.spp, seed=seed, integrator=cc.integrator),
-                         noise=noise, optics=optics,
-                         exposure=ExposureControl(cc.exposure, cc.auto_percentile, cc.auto_target))
+    frame = render_frame(ts, cam, pose, sensor=build.sensor(cc),
+                         settings=build.render_settings(cc, seed), noise=build.noise(cc),
+                         optics=build.optics(cc, seed), exposure=build.exposure(cc))
     write_frame(frame, sdir / "camera.exr", compression=config.output.exr_compression)
     write_preview_png(frame, sdir / "camera.png")
     # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
@@ -162,7 +149,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
                            range_mode=rc.range_mode.replace("-", "_"))
         scan_fn, cell_cfg, mount_cfg = scan_radar, rc.cell_size_m, rc.mount
         rules, beyond_noise = config.rules.radar, rc.roughness_beyond_noise
-    mount = make_mount(mount_cfg)
+    mount = build.mount(mount_cfg)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says it
         scan = scan_fn(ts, sc_pose, model, seed=seed, mount=mount)
@@ -246,9 +233,9 @@ class SampleContext:
     """What every frame of a sample shares: the world and its ground truth."""
 
     terrain: Terrain
-    scene: object
-    lander: object
-    truth: object
+    scene: TerrainScene
+    lander: LanderSpec
+    truth: TruthMaps
 
 
 def _step_config(config: StudyConfig, altitude_m: float, x_m: float, y_m: float,
@@ -282,8 +269,8 @@ def run_frame(config: StudyConfig, ctx: SampleContext, seed: int, out: Path) -> 
         if name == "camera":
             inp, frame = _camera(config, ts, sc_pose, seed, out, lander)
         else:
-            inp = _active(name, config, ts, sc_pose, seed + 1000 * (k + 1), out, lander,
-                          terrain)
+            inp = _active(name, config, ts, sc_pose, part_seed(seed, "suite.sensor", k + 1),
+                          out, lander, terrain)
         inputs.append(inp)
     fc = config.fusion
     fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
@@ -409,7 +396,7 @@ def run_descent(config: StudyConfig, ctx: SampleContext, seed: int, sdir: Path) 
         else:
             out = scratch
         out.mkdir(parents=True, exist_ok=True)
-        metrics = run_frame(cfg, ctx, seed + 7919 * step, out)
+        metrics = run_frame(cfg, ctx, part_seed(seed, "descent.step", step), out)
         rows.append(_step_summary(step, t, cfg, metrics))
         if d.retarget and metrics["site"]["found"]:
             target = (metrics["site"]["x_m"], metrics["site"]["y_m"])

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from landsight.core.errors import InputError
-from landsight.studies.config import Sample, StudyConfig, Sweep, expand_sweep, load_study
+from landsight.studies.config import StudyConfig, load_study
 from landsight.studies.provenance import provenance
 from landsight.studies.store import (
     FAILED_FILE,
@@ -29,6 +29,7 @@ from landsight.studies.store import (
     StudyStore,
     atomic_write_json,
 )
+from landsight.studies.sweep import Sample, Sweep, expand_sweep
 
 
 @dataclass(frozen=True)

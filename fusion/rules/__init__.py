@@ -1,1 +1,3 @@
-"""Certainty rule sets of the fusion, one TOML file per sensor (see fusion.certainty)."""
+"""Certainty rules (TOML) of the fusion, one file per sensor: how much a sensor's T-hazard
+map is trusted (see :mod:`landsight.fusion.certainty`; not the terrain rule bases of
+``landsight.hazard.rules``)."""

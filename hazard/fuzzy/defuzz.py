@@ -293,27 +293,6 @@ def _segment_integrals(y: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.nd
     return area, moment
 
 
-def polyline_centroid(y: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Exact area and centroid of piecewise-linear functions given by sorted vertices.
-
-    Parameters
-    ----------
-    y, mu : ndarray (N, P)
-        Vertices, ``y`` non-decreasing along axis 1.
-
-    Returns
-    -------
-    area : ndarray (N,)
-        ``int mu dy``.
-    centroid : ndarray (N,)
-        ``int y mu dy / int mu dy``; NaN where the area is 0.
-    """
-    area, moment = _segment_integrals(np.asarray(y, float).T, np.asarray(mu, float).T)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = moment / area
-    return area, np.where(area > 0, c, np.nan)
-
-
 def polyline_mean_of_maxima(y: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """Mean of maxima of piecewise-linear functions given by sorted vertices.
 

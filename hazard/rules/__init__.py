@@ -1,1 +1,3 @@
-"""Rule-base data files (TOML) shipped with landsight; see :mod:`landsight.hazard.rulebases`."""
+"""Terrain rule bases (TOML) shipped with landsight: T-hazard from terrain or image
+characteristics (see :mod:`landsight.hazard.rulebases`; not the certainty rules of
+``landsight.fusion.rules``)."""

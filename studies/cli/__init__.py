@@ -32,13 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="render/ray-cast worker threads (default: all cores)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(f"landsight.studies.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"landsight.studies.cli.{name}":
-                continue  # command not built yet
-            raise
-        module.register(sub)
+        importlib.import_module(f"landsight.studies.cli.{name}").register(sub)
     return parser
 
 

@@ -8,7 +8,9 @@ objective and the held-out scores in its header. The shipped
 ``hazard/rules/table1.toml`` is this command's output::
 
     landsight calibrate --out hazard/rules/table1.toml \\
-        --held-out-dem ../shared/data/real/mars_gale_1m/dem.tif
+        --held-out-dem path/to/mars_gale_1m/dem.tif
+
+(the Gale DEM of the real-data collection, see docs/data.md).
 
 ``--rules camera`` fits the camera's eq. 1 sets the same way on rendered frames
 (:mod:`landsight.studies.calibrate_camera`; the shipped ``hazard/rules/camera.toml``)::

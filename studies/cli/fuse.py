@@ -60,8 +60,9 @@ def register(subparsers) -> None:
     p.add_argument("--allow-disjoint", action="store_true",
                    help="fuse ground maps that share no ground (default: exit 2, the common "
                         "grid would be mostly empty)")
-    p.add_argument("--cell-size", default=None, metavar="M",
-                   help="common grid cell size, metres, > 0 (default: coarsest map)")
+    p.add_argument("--grid-cell-size", "--cell-size", dest="grid_cell_size", default=None,
+                   metavar="M", help="common grid cell size, metres, > 0 (default: coarsest "
+                                     "map; --cell-size is the old spelling)")
     p.set_defaults(func=run)
 
 
@@ -120,8 +121,9 @@ def run(args) -> int:
                          low_inclusive=False))
     if args.certainty_rules == "sun-aware" and sun is None:
         raise InputError("--sun-elevation", "is required with --certainty-rules sun-aware")
-    cell = (None if args.cell_size is None else
-            require_range("--cell-size", args.cell_size, 0.0, None, low_inclusive=False))
+    cell = (None if args.grid_cell_size is None else
+            require_range("--grid-cell-size", args.grid_cell_size, 0.0, None,
+                          low_inclusive=False))
     extra_rules = _sensor_rules(args.sensor_rules)
     out = Path(args.out) if args.out else Path(args.dirs[0])
     if out.exists() and not out.is_dir():
@@ -173,7 +175,7 @@ def run(args) -> int:
 
         b = np.array([m.grid.bounds for _, m in ground_maps])
         w, h = b[:, 2].max() - b[:, 0].min(), b[:, 3].max() - b[:, 1].min()
-        require_memory("--cell-size", 8 * (4 + 3 * len(sensors)) * (w / cell + 1) *
+        require_memory("--grid-cell-size", 8 * (4 + 3 * len(sensors)) * (w / cell + 1) *
                        (h / cell + 1), f"a common grid of {w:.4g} x {h:.4g} m at {cell:g} m")
     ground = None
     if any(s.frame == "image" for s in sensors):

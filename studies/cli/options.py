@@ -11,6 +11,30 @@ import numpy as np
 from landsight.core.errors import InputError, require_range
 
 
+def add_terrain_options(group, default_size: int = 512, default_cell_m: float = 0.5,
+                        seed_option: str = "--seed") -> None:
+    """``--terrain``/``--dem`` and the procedural terrain's size, cell size (shared by
+    ``render``, ``demo``, ``scan`` and ``truth``; ``--cell-size`` is the old spelling of
+    ``--terrain-cell-size`` in ``render``)."""
+    from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
+
+    group.add_argument("--terrain", default=None, metavar="KIND",
+                       help=f"procedural terrain: {', '.join(TERRAIN_KINDS)}")
+    group.add_argument("--dem", default=None, metavar="PATH",
+                       help="real DEM file (GeoTIFF, PDS3 IMG, ISIS3 cube) instead of --terrain")
+    group.add_argument("--terrain-size", default=str(default_size), metavar="CELLS",
+                       help="procedural terrain cells per side, "
+                            f"[{SIZE_CELLS_RANGE[0]}, {SIZE_CELLS_RANGE[1]}] "
+                            f"(default {default_size})")
+    group.add_argument("--terrain-cell-size", default=str(default_cell_m), metavar="M",
+                       dest="terrain_cell_size",
+                       help=f"procedural terrain cell size, metres, (0, 100] "
+                            f"(default {default_cell_m:g})")
+    if seed_option != "--seed":
+        group.add_argument(seed_option, default=None, metavar="N",
+                           help="seed of the procedural terrain, >= 0 (default: --seed)")
+
+
 def number(value, option: str, low=None, high=None, low_inclusive=True,
            high_inclusive=True) -> float:
     """A float option in an interval, else :class:`InputError` naming ``option``."""

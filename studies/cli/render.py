@@ -26,10 +26,26 @@ from pathlib import Path
 import numpy as np
 
 from landsight.core.errors import InputError
-from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
+from landsight.renderers.camera import (
+    RESOLUTION_PX_RANGE,
+    SPP_RANGE,
+    CameraModel,
+    RenderSettings,
+)
+from landsight.renderers.exposure import ExposureControl
+from landsight.renderers.noise import NoiseModel
+from landsight.renderers.optics import Optics
+from landsight.renderers.sensor_model import SensorModel
+from landsight.scenes.pose import Attitude
+from landsight.scenes.sun import Sun
+from landsight.scenes.surface import REFLECTANCE_MODELS, Surface
+from landsight.scenes.terrain import Terrain
+from landsight.studies import build
+from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, add_terrain_options, integer
+from landsight.studies.cli.sections import fill, option_value, terrain_section
+from landsight.studies.cli.sections import load_terrain as terrain_from
+from landsight.studies.config import CameraConfig, SpacecraftConfig, SunConfig, TerrainConfig
 
-#: Terrain kinds of ``--terrain`` (scenes.procedural.TERRAIN_KINDS).
-TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 #: The default camera footprint covers this fraction of the terrain's shorter side.
 FOOTPRINT_FILL = 0.95
 
@@ -38,14 +54,9 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                       with_sun: bool = True) -> None:
     """Options shared by ``render`` and ``demo``."""
     g = p.add_argument_group("terrain")
-    g.add_argument("--terrain", default=None, metavar="KIND",
-                   help=f"procedural terrain: {', '.join(TERRAIN_KINDS)} (default: default)")
-    g.add_argument("--dem", default=None, metavar="PATH",
-                   help="real DEM file (GeoTIFF, PDS3 IMG, ISIS3 cube) instead of --terrain")
-    g.add_argument("--terrain-size", default="512", metavar="CELLS",
-                   help="procedural terrain cells per side, [2, 16384] (default 512)")
-    g.add_argument("--cell-size", default="0.5", metavar="M",
-                   help="procedural terrain cell size, metres, > 0 (default 0.5)")
+    add_terrain_options(g)
+    g.add_argument("--cell-size", dest="terrain_cell_size", metavar="M", default=argparse.SUPPRESS,
+                   help="old spelling of --terrain-cell-size")
     g.add_argument("--albedo", default=None,
                    help="albedo (Lambert), normal albedo (Lommel-Seeliger, lunar-Lambert) or "
                         "single-scattering albedo w (Hapke), [0, 1] (default 0.25, or the "
@@ -66,7 +77,9 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                    help="camera height above the terrain's median elevation, metres, > 0 "
                         "(default: footprint spans 95 %% of the terrain)")
     c.add_argument("--resolution", default=str(resolution), metavar="PX",
-                   help=f"image width and height, pixels, >= 1 (default {resolution})")
+                   help="image width and height, pixels, "
+                        f"[{RESOLUTION_PX_RANGE[0]}, {RESOLUTION_PX_RANGE[1]}] "
+                        f"(default {resolution})")
     fov = c.add_mutually_exclusive_group()
     fov.add_argument("--ifov-mrad", default=None, metavar="MRAD",
                      help="instantaneous field of view, mrad per pixel, > 0 (default 1.25; "
@@ -75,12 +88,11 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                      help="full field of view, degrees in (0, 180), instead of --ifov-mrad")
     for name in ("roll", "pitch", "yaw"):
         c.add_argument(f"--{name}", default="0", metavar="DEG",
-                       help=f"camera {name}, degrees"
-                            f"{' in [-90, 90]' if name != 'yaw' else ''} "
+                       help=f"camera {name}, degrees in [-180, 180] "
                             "(default 0: nadir, north up)")
     r = p.add_argument_group("rendering")
     r.add_argument("--spp", default=str(spp), metavar="N",
-                   help=f"samples per pixel, >= 1 (default {spp})")
+                   help=f"samples per pixel, [{SPP_RANGE[0]}, {SPP_RANGE[1]}] (default {spp})")
     r.add_argument("--seed", default="0", metavar="N",
                    help="seed of the terrain and the sampler, >= 0 (default 0)")
     r.add_argument("--integrator", default="direct",
@@ -95,7 +107,7 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
 
 
 #: Reflectance models of ``--reflectance``.
-REFLECTANCES = ("lambert", "lommel-seeliger", "lunar-lambert", "hapke")
+REFLECTANCES = REFLECTANCE_MODELS
 
 
 def add_fidelity_options(p: argparse.ArgumentParser) -> None:
@@ -170,193 +182,113 @@ def register(sub: argparse._SubParsersAction) -> None:
 class SceneRequest:
     """Everything a render needs, checked (built by :func:`parse_request`)."""
 
-    terrain_kind: str | None
-    dem: Path | None
-    terrain_size: int
-    cell_size_m: float
-    seed: int
-    surface: object
-    sun: object
-    camera: object
-    attitude: object
+    terrain: TerrainConfig
+    surface: Surface
+    sun: Sun
+    camera: CameraModel
+    attitude: Attitude
     altitude_m: float | None
-    settings: object
+    settings: RenderSettings
     variant: str | None
     threads: int | None
-    noise: object = None
-    exposure: object = None
-    optics: object = None
-    sensor: object = None
+    noise: NoiseModel | None = None
+    exposure: ExposureControl | None = None
+    optics: Optics | None = None
+    sensor: SensorModel | None = None
 
 
-def _param_value(text: str):
-    """A ``--reflectance-param`` value: a number, else the string (e.g. ``phase=hg1``)."""
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def parse_surface(args: argparse.Namespace):
-    """The Surface of ``--reflectance``, ``--regolith-preset``, ``--reflectance-param``,
-    ``--albedo`` (defaults where an option is absent, as for ``demo``)."""
-    from landsight.renderers.regolith import make_surface
-
-    model = getattr(args, "reflectance", "lambert")
-    if model not in REFLECTANCES:
-        raise InputError("--reflectance", f"must be one of {', '.join(REFLECTANCES)}, "
-                                          f"got {model!r}")
-    preset = getattr(args, "regolith_preset", None)
-    if preset not in (None, "moon", "mars"):
-        raise InputError("--regolith-preset", f"must be moon or mars, got {preset!r}")
-    params = {}
+def _reflectance_params(args: argparse.Namespace) -> dict[str, float | str]:
+    """``--reflectance-param KEY=VALUE`` (repeatable): numbers, or strings such as ``hg1``."""
+    params: dict[str, float | str] = {}
     for item in getattr(args, "reflectance_param", []) or []:
         key, sep, value = item.partition("=")
-        if not sep or not key:
+        if not sep or not key.strip():
             raise InputError("--reflectance-param", f"must be KEY=VALUE, got {item!r}")
-        params[key.strip()] = _param_value(value.strip())
-    albedo = None if args.albedo is None else number(args.albedo, "--albedo", 0.0, 1.0)
-    try:
-        return make_surface(model, albedo, params, preset)
-    except InputError as exc:
-        field = "--albedo" if exc.field == "albedo" else "--reflectance-param"
-        raise InputError(field, f"{exc.field}: {exc.message}") from None
+        v = option_value(value.strip(), "--reflectance-param")
+        params[key.strip()] = float(v) if isinstance(v, int) else v
+    return params
 
 
-def parse_sensor_chain(args: argparse.Namespace):
-    """``(sensor, noise, exposure, optics)`` of the detector/exposure/optics options."""
-    from landsight.renderers.exposure import ExposureControl
-    from landsight.renderers.noise import NoiseModel
-    from landsight.renderers.optics import PSF_KINDS, JitterModel, Optics
-    from landsight.renderers.sensor_model import SensorModel
+def _exposure_keys(args: argparse.Namespace) -> dict[str, tuple[str, object]]:
+    """``--exposure auto|SECONDS`` fills two keys: the mode and the (first) exposure time."""
+    value = getattr(args, "exposure", None)
+    if value is None:
+        return {}
+    if value == "auto":
+        return {"exposure": ("--exposure", "auto")}
+    seconds = option_value(value, "--exposure")
+    if not isinstance(seconds, int | float):
+        raise InputError("--exposure", f"must be auto or seconds > 0, got {value!r}")
+    return {"exposure": ("--exposure", "fixed"), "exposure_s": ("--exposure", seconds)}
 
-    sensor, exposure = SensorModel(), ExposureControl()
-    if getattr(args, "exposure", None) is not None:
-        pct = number(args.auto_percentile, "--auto-percentile", 0.0, 100.0,
-                     low_inclusive=False)
-        tgt = number(args.auto_target, "--auto-target", 0.0, 1.0, low_inclusive=False)
-        if args.exposure == "auto":
-            exposure = ExposureControl("auto", pct, tgt)
-        else:
-            try:
-                t = float(args.exposure)
-            except ValueError:
-                raise InputError("--exposure", f"must be auto or seconds > 0, "
-                                               f"got {args.exposure!r}") from None
-            sensor = SensorModel(exposure_s=number(t, "--exposure", 0.0, 1e3,
-                                                   low_inclusive=False))
-    noise = None
-    if getattr(args, "noise", False):
-        noise = NoiseModel(
-            conversion_gain_e_per_dn=number(args.gain_e_per_dn, "--gain-e-per-dn", 0.0, None,
-                                            low_inclusive=False),
-            read_noise_e=number(args.read_noise_e, "--read-noise-e", 0.0),
-            dark_current_e_s=number(args.dark_current_e_s, "--dark-current-e-s", 0.0),
-            full_well_e=number(args.full_well_e, "--full-well-e", 0.0, None,
-                               low_inclusive=False),
-            prnu=number(args.prnu, "--prnu", 0.0, 0.5),
-            dsnu_e_s=number(args.dsnu_e_s, "--dsnu-e-s", 0.0),
-            fpn_seed=integer(args.fpn_seed, "--fpn-seed", 0, 2**32 - 1))
-    optics = None
-    if hasattr(args, "psf"):
-        if args.psf not in PSF_KINDS:
-            raise InputError("--psf", f"must be one of {', '.join(PSF_KINDS)}, got {args.psf!r}")
-        jitter = JitterModel(
-            rate_mrad_s=number(args.jitter_rate_mrad_s, "--jitter-rate-mrad-s", 0.0),
-            direction_deg=number(args.jitter_direction_deg, "--jitter-direction-deg",
-                                 -360.0, 360.0),
-            rms_rate_mrad_s=number(args.jitter_rms_mrad_s, "--jitter-rms-mrad-s", 0.0),
-            corner_hz=number(args.jitter_corner_hz, "--jitter-corner-hz", 0.0, None,
-                             low_inclusive=False))
-        o = Optics(args.psf, number(args.psf_sigma_px, "--psf-sigma-px", 0.0, 64.0,
-                                    low_inclusive=False),
-                   number(args.airy_radius_px, "--airy-radius-px", 0.0, 64.0,
-                          low_inclusive=False), jitter if jitter.active else None)
-        optics = o if (o.psf != "none" or o.jitter is not None) else None
-    return sensor, noise, exposure, optics
+
+def camera_section(args: argparse.Namespace) -> CameraConfig:
+    """The ``sensors.camera`` section of the camera, surface and sensor-chain options
+    (absent options keep the section's defaults, as for ``demo``)."""
+    opt = lambda name, default=None: getattr(args, name, default)  # noqa: E731
+    keys = {
+        "resolution_px": ("--resolution", args.resolution),
+        "fov_deg": ("--fov-deg", args.fov_deg),
+        "ifov_mrad": ("--ifov-mrad", args.ifov_mrad),
+        "spp": ("--spp", args.spp),
+        "integrator": ("--integrator", args.integrator),
+        "max_depth": ("--max-depth", args.max_depth),
+        "reflectance": ("--reflectance", opt("reflectance")),
+        "regolith_preset": ("--regolith-preset", opt("regolith_preset")),
+        "reflectance_params": ("--reflectance-param", _reflectance_params(args)),
+        "albedo": ("--albedo", args.albedo),
+        # --albedo given: it replaces the preset's
+        "preset_albedo": ("--albedo", args.albedo is None),
+        "noise": ("--noise", bool(opt("noise", False))),
+        **_exposure_keys(args),
+    }
+    for key in ("gain_e_per_dn", "read_noise_e", "dark_current_e_s", "full_well_e", "prnu",
+                "dsnu_e_s", "fpn_seed", "auto_percentile", "auto_target", "psf",
+                "psf_sigma_px", "airy_radius_px", "jitter_rate_mrad_s",
+                "jitter_direction_deg", "jitter_rms_mrad_s", "jitter_corner_hz"):
+        keys[key] = ("--" + key.replace("_", "-"), opt(key))
+    return fill(CameraConfig, keys)
+
+
+def sun_section(args: argparse.Namespace, elevation_deg: float | None = None) -> SunConfig:
+    """The ``sun`` section of the sun options (``elevation_deg`` replaces
+    ``--sun-elevation``)."""
+    return fill(SunConfig, {
+        "elevation_deg": ("--sun-elevation", elevation_deg if elevation_deg is not None
+                          else args.sun_elevation),
+        "azimuth_deg": ("--sun-azimuth", args.sun_azimuth),
+        "irradiance_w_m2": ("--irradiance", args.irradiance),
+        "sky_fraction": ("--sky-fraction", args.sky_fraction),
+        "disc": ("--sun-disc", bool(getattr(args, "sun_disc", False))),
+        "distance_au": ("--sun-distance-au", getattr(args, "sun_distance_au", None)),
+    })
 
 
 def parse_request(args: argparse.Namespace, sun_elevation_deg: float | None = None):
     """Check every option of ``args``; nothing touches the disk or Mitsuba here.
 
+    The options fill study-config sections (``terrain``, ``sun``, ``sensors.camera``,
+    the spacecraft's attitude and altitude), which validate them; the models come from
+    those sections through :mod:`landsight.studies.build`, as in a study.
     ``sun_elevation_deg`` replaces ``--sun-elevation`` (the demo sets its own).
     """
-    from landsight.renderers.camera import (
-        DEFAULT_IFOV_MRAD,
-        INTEGRATORS,
-        CameraModel,
-        RenderSettings,
-    )
-    from landsight.scenes.pose import Attitude
-    from landsight.scenes.sun import Sun
-
-    if args.terrain is not None and args.dem is not None:
-        raise InputError("--terrain", "give either --terrain or --dem, not both")
-    kind = None
-    if args.dem is None:
-        kind = args.terrain or "default"
-        if kind not in TERRAIN_KINDS:
-            raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, "
-                                          f"got {kind!r}")
-    size = integer(args.terrain_size, "--terrain-size", 2, 16384)
-    if args.dem is None:
-        require_memory("--terrain-size", SCENE_BYTES_PER_CELL * size * size,
-                       f"a {size} x {size} terrain scene")
-    cell = number(args.cell_size, "--cell-size", 0.0, None, low_inclusive=False)
-    seed = integer(args.seed, "--seed", 0, 2**32 - 1)
-    surface = parse_surface(args)
-    el = (sun_elevation_deg if sun_elevation_deg is not None else
-          number(args.sun_elevation, "--sun-elevation", 0.0, 90.0, low_inclusive=False))
-    az = number(args.sun_azimuth, "--sun-azimuth")
-    irr = number(args.irradiance, "--irradiance", 0.0, None, low_inclusive=False)
-    sky = number(args.sky_fraction, "--sky-fraction", 0.0, 1.0, high_inclusive=False)
-    altitude = (None if args.altitude is None else
-                number(args.altitude, "--altitude", 0.0, None, low_inclusive=False))
-    res = integer(args.resolution, "--resolution", 1, 16384)
-    if args.fov_deg is not None:
-        fov = number(args.fov_deg, "--fov-deg", 0.0, 180.0, low_inclusive=False,
-                     high_inclusive=False)
-        camera = CameraModel.from_fov(fov, res, res)
-    else:
-        ifov = (DEFAULT_IFOV_MRAD if args.ifov_mrad is None else
-                number(args.ifov_mrad, "--ifov-mrad", 0.0, None, low_inclusive=False))
-        if not res * ifov * 1e-3 < np.pi:
-            raise InputError("--ifov-mrad", f"resolution * ifov must be < pi rad (180 deg), "
-                                            f"got {res} * {ifov:g} mrad")
-        camera = CameraModel(res, res, ifov)
-    attitude = Attitude(number(args.roll, "--roll", -90.0, 90.0),
-                        number(args.pitch, "--pitch", -90.0, 90.0), number(args.yaw, "--yaw"))
-    spp = integer(args.spp, "--spp", 1, 1 << 20)
-    if args.integrator not in INTEGRATORS:
-        raise InputError("--integrator", f"must be one of {', '.join(INTEGRATORS)}, "
-                                         f"got {args.integrator!r}")
-    depth = integer(args.max_depth, "--max-depth", 1, 64)
+    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene")
+    cc = camera_section(args)
+    craft = fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude),
+                                    "roll_deg": ("--roll", args.roll),
+                                    "pitch_deg": ("--pitch", args.pitch),
+                                    "yaw_deg": ("--yaw", args.yaw)})
     threads = getattr(args, "threads", None)
     threads = None if threads is None else integer(threads, "--threads", 1, 4096)
-    variant = getattr(args, "variant", None)
-    distance = number(getattr(args, "sun_distance_au", "1.524"), "--sun-distance-au", 0.0,
-                      None, low_inclusive=False)
-    sensor, noise, exposure, optics = parse_sensor_chain(args)
-    if optics is not None and optics.jitter is not None:
-        # the blur kernel spans the line of sight's travel over the exposure, in pixels
-        j = optics.jitter
-        from landsight.renderers.sensor_model import SensorModel
-
-        exposure_s = (sensor or SensorModel()).exposure_s  # auto exposure starts there too
-        travel_px = (j.rate_mrad_s + 3.0 * j.rms_rate_mrad_s) * exposure_s / camera.ifov_mrad
-        if travel_px > res:
-            raise InputError("--jitter-rate-mrad-s", f"blurs the line of sight over "
-                                                     f"{travel_px:.3g} px in the exposure, "
-                                                     f"more than the {res} px image")
     return SceneRequest(
-        terrain_kind=kind, dem=None if args.dem is None else Path(args.dem),
-        terrain_size=size, cell_size_m=cell, seed=seed, surface=surface,
-        sun=Sun(el, az, irr, sky_fraction=sky, distance_au=distance,
-                disc=bool(getattr(args, "sun_disc", False))),
-        camera=camera, attitude=attitude,
-        altitude_m=altitude, settings=RenderSettings(spp, seed, args.integrator, depth),
-        variant=variant, threads=threads, noise=noise, exposure=exposure, optics=optics,
-        sensor=sensor)
+        terrain=terrain, surface=build.surface(cc), sun=build.sun(sun_section(args,
+                                                                              sun_elevation_deg)),
+        camera=build.camera(cc), attitude=Attitude(craft.roll_deg, craft.pitch_deg,
+                                                   craft.yaw_deg),
+        altitude_m=None if args.altitude is None else craft.altitude_m,
+        settings=build.render_settings(cc, terrain.seed), variant=getattr(args, "variant", None),
+        threads=threads, noise=build.noise(cc), exposure=build.exposure(cc),
+        optics=build.optics(cc, terrain.seed), sensor=build.sensor(cc))
 
 
 def check_out_dir(out: str) -> Path:
@@ -367,12 +299,9 @@ def check_out_dir(out: str) -> Path:
     return path
 
 
-def load_terrain(req: SceneRequest):
+def load_terrain(req: SceneRequest) -> Terrain:
     """The terrain of a request (procedural or DEM); raises InputError on bad input."""
-    from landsight.scenes.source import load_terrain as terrain_from
-
-    return terrain_from(req.terrain_kind, req.dem, seed=req.seed, size_cells=req.terrain_size,
-                        cell_size_m=req.cell_size_m)
+    return terrain_from(req.terrain)
 
 
 def setup_backend(req: SceneRequest) -> str:

@@ -11,7 +11,7 @@ The last line of stdout is one JSON object: the site with at least ``x``, ``y``
 ``hazard_class`` and ``meets_threshold``, plus the footprint minima and the
 alternatives. When no site qualifies, the best reachable one is reported with
 ``meets_threshold: false`` and the reason in ``shortfall`` (the paper's rule always
-lands somewhere); with ``--strict`` the line is ``{"error": <reason>, "reason":
+lands somewhere); with ``--strict`` the line is ``{"reason": <reason>, "message":
 <explanation>, ...}`` and the exit code is 1. Bad input exits with code 2.
 """
 

@@ -35,15 +35,13 @@ from landsight.core.errors import InputError
 from landsight.studies.cli.options import (
     TRUTH_BYTES_PER_CELL,
     add_lander_options,
-    integer,
+    add_terrain_options,
     lander_from_args,
-    number,
-    require_memory,
 )
+from landsight.studies.cli.sections import load_terrain, terrain_section
 
 #: Nodata value of ``truth.tif`` (neither 0 = unsafe nor 255 = safe).
 TIF_NODATA = 127
-TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 
 
 def register(subparsers) -> None:
@@ -51,16 +49,8 @@ def register(subparsers) -> None:
                                             "(EXR, GeoTIFF, PNG)",
                               description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    src = p.add_argument_group("terrain (one of)")
-    src.add_argument("--dem", default=None, metavar="PATH",
-                     help="elevation raster (GeoTIFF, PDS3 IMG, ISIS3 cube, ...)")
-    src.add_argument("--terrain", default=None, metavar="KIND",
-                     help=f"procedural terrain with its rock table instead: "
-                          f"{', '.join(TERRAIN_KINDS)}")
-    src.add_argument("--terrain-size", default="512", metavar="CELLS",
-                     help="procedural terrain cells per side, [16, 8192] (default 512)")
-    src.add_argument("--terrain-cell-size", default="0.2", metavar="M",
-                     help="procedural terrain cell size, metres, (0, 100] (default 0.2)")
+    src = p.add_argument_group("terrain (one of --dem, --terrain)")
+    add_terrain_options(src, default_size=512, default_cell_m=0.2)
     src.add_argument("--seed", default="0", metavar="N",
                      help="procedural terrain seed, >= 0 (default 0)")
     add_lander_options(p)
@@ -71,24 +61,10 @@ def register(subparsers) -> None:
 
 
 def _terrain(args):
-    from landsight.scenes.source import load_terrain
-
-    if (args.dem is None) == (args.terrain is None):
-        raise InputError("--dem", "give exactly one of --dem PATH or --terrain KIND")
-    if args.dem is not None:
-        if not Path(args.dem).is_file():
-            raise InputError("--dem", f"{args.dem} does not exist")
-        return load_terrain(dem=args.dem)
-    if args.terrain not in TERRAIN_KINDS:
-        raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, "
-                                      f"got {args.terrain!r}")
-    size = integer(args.terrain_size, "--terrain-size", 16, 8192)
-    require_memory("--terrain-size", TRUTH_BYTES_PER_CELL * size * size,
-                   f"the truth of a {size} x {size} terrain")
-    cell = number(args.terrain_cell_size, "--terrain-cell-size", 0.0, 100.0,
-                  low_inclusive=False)
-    seed = integer(args.seed, "--seed", 0)
-    return load_terrain(args.terrain, seed=seed, size_cells=size, cell_size_m=cell)
+    if args.dem is not None and not Path(args.dem).is_file():
+        raise InputError("--dem", f"{args.dem} does not exist")
+    return load_terrain(terrain_section(args, TRUTH_BYTES_PER_CELL, "the truth",
+                                        default_kind=None))
 
 
 def run(args) -> int:

@@ -70,7 +70,8 @@ def test_select_on_fused_exr_and_no_site(tmp_path, capsys):
                "--footprint", "0", "--min-certainty", "0.9", "--strict"])
     assert rc == 1
     err = _last_json(capsys)
-    assert err["error"] == "all_uncertain" and "reason" in err
+    assert err["reason"] == "all_uncertain" and "certainty" in err["message"]
+    assert err["min_certainty"] == 0.9
 
 
 def test_select_bad_input_exits_2(tmp_path, capsys):

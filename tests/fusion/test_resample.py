@@ -83,6 +83,7 @@ def test_nearest_takes_cell_under_target_centre():
             assert ok[i, j] == expect_ok
             if expect_ok:
                 assert out[i, j] == v[r, c]
+    assert ok.sum() == 8 * 4  # the 8 known source cells, 2 x 2 target cells each
 
 
 def test_resample_map_keeps_sensor_and_selected_layers():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -158,9 +159,26 @@ def test_no_site_reasons():
     # A 6 m disc never fits in a 4 m map: the edge counts as unsafe.
     with pytest.raises(NoSiteError) as e:
         select_site(safe, None, 2.0, 2.0, footprint_m=6.0, strict=True)
-    assert e.value.reason == "all_unsafe" and "error" in e.value.to_dict()
+    assert e.value.reason == "all_unsafe" and e.value.details["footprint_m"] == 6.0
     with pytest.raises(InputError):
         select_site(safe, None, 2.0, 2.0, min_certainty=1.5)
+
+
+def test_no_site_error_dict_keys_are_its_attributes():
+    grid = GeoGrid(0.0, 4.0, 1.0, 4, 4)
+    safe = HazardMap(np.full((4, 4), 255.0), np.zeros((4, 4), bool), grid)
+    with pytest.raises(NoSiteError) as e:
+        select_site(safe, np.full((4, 4), 0.3), 2.0, 2.0, footprint_m=0.0, min_certainty=0.5,
+                    strict=True)
+    d = e.value.to_dict()
+    assert d["reason"] == e.value.reason == "all_uncertain"
+    assert d["message"] == e.value.message and d["message"].startswith("16 safe footprints")
+    assert d == {"reason": e.value.reason, "message": e.value.message, **e.value.details}
+    assert d["n_safe"] == 16 and d["min_certainty"] == 0.5
+    json.dumps(d)  # the CLI prints it as one JSON line
+    # a detail never hides the attributes
+    clash = NoSiteError("all_unknown", "nothing known", {"reason": "x", "message": "y", "n": 1})
+    assert clash.to_dict() == {"reason": "all_unknown", "message": "nothing known", "n": 1}
 
 
 def test_best_reachable_site_when_none_qualifies():

@@ -19,9 +19,49 @@ from landsight.scenes.procedural import (
 )
 from landsight.scenes.terrain import CRATER_LABEL_BASE, ROCK_LABEL_BASE, Terrain
 
+#: What each kind promises (kind_components): rocks, craters, scarp height (m) or None.
+KIND_PROMISES = {
+    "default": (True, True, 2.0),
+    "rockfield": (True, False, None),
+    "craters": (False, True, None),
+    "cliff": (False, False, 8.0),
+    "flat": (False, False, None),
+}
 
-def test_kinds():
-    assert TERRAIN_KINDS == ("default", "rockfield", "craters", "cliff", "flat")
+
+def _slope_deg(t: Terrain) -> np.ndarray:
+    gy, gx = np.gradient(t.elevation_m.astype(float), t.grid.cell_size_m)
+    return np.degrees(np.arctan(np.hypot(gx, gy)))
+
+
+@pytest.mark.parametrize("kind", TERRAIN_KINDS)
+def test_each_kind_has_the_hazards_it_promises(kind):
+    rocks, craters, scarp_m = KIND_PROMISES[kind]  # a new kind needs its promise here
+    t = generate(kind, seed=1, size_cells=128, cell_size_m=0.5)
+    assert t.shape == (128, 128) and t.grid.cell_size_m == 0.5
+    assert (len(t.rocks) > 0) == rocks == bool((t.labels >= ROCK_LABEL_BASE).any())
+    crater_cells = (t.labels >= CRATER_LABEL_BASE) & (t.labels < ROCK_LABEL_BASE)
+    assert (len(t.craters) > 0) == craters == bool(crater_cells.any())
+    cliff = t.metadata["cliff"]
+    assert (None if cliff is None else cliff["height_m"]) == scarp_m
+
+
+def test_cliff_kind_is_a_scarp_rising_east():
+    t = generate("cliff", seed=1, size_cells=128, cell_size_m=0.5)
+    z = t.elevation_m.astype(float)
+    assert z[:, -10:].mean() - z[:, :10].mean() == pytest.approx(8.0, abs=0.5)
+    assert _slope_deg(t).max() > 60.0  # 8 m over a 3 m wide face
+
+
+def test_flat_kind_has_no_slope_a_lander_minds():
+    # docs/method.md section 9: slopes above 10-15 deg matter
+    assert _slope_deg(generate("flat", seed=1, size_cells=128, cell_size_m=0.5)).max() < 10.0
+
+
+def test_rockfield_kind_is_rockier_than_default():
+    for seed in (1, 2):
+        assert len(generate("rockfield", seed=seed, size_cells=128).rocks) > \
+            len(generate("default", seed=seed, size_cells=128).rocks)
 
 
 @pytest.mark.parametrize("kind", TERRAIN_KINDS)

@@ -9,16 +9,8 @@ import pytest
 
 from landsight.hazard.lander import LanderSpec
 from landsight.hazard.rulebases import load_rule_base, rule_base_path
-from landsight.studies.calibrate import (
-    Case,
-    Scores,
-    calibration_suite,
-    held_out_suite,
-    predict_t,
-    run_calibration,
-    t_table,
-    table1_document,
-)
+from landsight.studies.calibrate import Scores, predict_t, run_calibration, t_table, table1_document
+from landsight.studies.calibrate_cases import Case, calibration_suite, held_out_suite
 from landsight.studies.cli import main
 
 

@@ -5,7 +5,8 @@ import itertools
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.studies.config import expand_sweep, load_study, parse_study
+from landsight.studies.config import load_study, parse_study
+from landsight.studies.sweep import expand_sweep
 
 
 def test_sweep_is_cartesian_product_in_key_order():
@@ -139,7 +140,7 @@ def test_huge_sweeps_are_refused_at_once():
 def test_large_sweeps_are_lazy_and_still_checked():
     import itertools
 
-    from landsight.studies.config import EAGER_VALIDATION_SAMPLES
+    from landsight.studies.sweep import EAGER_VALIDATION_SAMPLES
 
     elev = [float(e) for e in range(1, 61)]
     alts = [100.0 + i for i in range(60)]
@@ -155,8 +156,8 @@ def test_large_sweeps_are_lazy_and_still_checked():
     assert len({sweep.sample_id(i) for i in range(len(sweep))}) == 3600
     bad = parse_study({"sweep": {"sun.elevation_deg": elev,
                                  "spacecraft.altitude_m": alts[:-1] + [-5.0]}})
-    with pytest.raises(InputError, match="sweep: spacecraft.altitude_m: Input should be "
-                                         "greater than 0, got -5.0"):
+    with pytest.raises(InputError, match=r"sweep: spacecraft.altitude_m: must be in "
+                                         r"\(0, 20000\], got -5.0"):
         expand_sweep(bad)
     typo = parse_study({"sweep": {"sun.elevation_deg": elev, "spacecraft.altitude_m": alts,
                                   "sun.nope": [1]}})

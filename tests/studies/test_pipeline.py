@@ -8,21 +8,16 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from landsight.studies.config import DescentConfig, expand_sweep, load_study, parse_study
+from landsight.studies.config import DescentConfig, load_study, parse_study
 from landsight.studies.runner import run_study_inline
+from landsight.studies.sweep import expand_sweep
 
 CONFIGS = sorted((Path(__file__).resolve().parents[2] / "studies" / "configs").glob("*.toml"))
 
-TINY_DESCENT = {
-    "name": "descent", "seed": 3,
-    "terrain": {"kind": "default", "size_cells": 96, "cell_size_m": 0.5},
-    "sensors": {"camera": {"resolution_px": 48, "spp": 1, "fov_deg": 50.0},
-                "lidar": {"beams": 24, "subrays": 4, "fov_deg": 30.0},
-                "radar": {"beams": 4, "subrays": 64}},
-    "site": {"target_x_m": 5.0, "target_y_m": -5.0},
-    "descent": {"start_altitude_m": 130.0, "end_altitude_m": 55.0, "descent_rate_m_s": 25.0,
-                "time_step_s": 1.0, "drift_x_m_s": 1.0, "max_lateral_speed_m_s": 0.0},
-}
+
+def _one_frame(doc: dict) -> dict:
+    """A descent study's document without its descent: one frame at the start pose."""
+    return {k: v for k, v in doc.items() if k != "descent"}
 
 
 def test_descent_altitudes_closed_form():
@@ -40,8 +35,8 @@ def test_steer_closed_form():
     assert steer((1.0, 1.0), (2.0, 2.0), 5.0) == (2.0, 2.0)
 
 
-def test_descent_record_and_retargeting(tmp_path, variant):
-    study = parse_study(TINY_DESCENT)
+def test_descent_record_and_retargeting(tmp_path, variant, tiny_descent):
+    study = parse_study(tiny_descent())
     summary = run_study_inline(study, tmp_path / "out", threads=1)
     assert summary.done == 1
     sdir = next((tmp_path / "out" / "samples").iterdir())
@@ -57,12 +52,15 @@ def test_descent_record_and_retargeting(tmp_path, variant):
     # drift 1 m/s over 1 s steps
     assert steps["x_m"].tolist() == pytest.approx([0.0, 1.0, 2.0, 3.0])
     assert steps["t_s"].tolist() == pytest.approx([0.0, 1.0, 2.0, 3.0])
-    # continuous retargeting: each step aims at the site chosen in the step before
+    # continuous retargeting: each step aims at the site chosen in the step before; the
+    # default terrain has safe ground beside the target, so every step finds a site
+    assert steps["site.found"].all() and steps["site.truly_safe"].all()
     assert (steps.loc[0, "target_x_m"], steps.loc[0, "target_y_m"]) == (5.0, -5.0)
-    for k in range(1, len(steps)):
-        if steps.loc[k - 1, "site.found"]:
-            assert steps.loc[k, "target_x_m"] == pytest.approx(steps.loc[k - 1, "site.x_m"])
-            assert steps.loc[k, "target_y_m"] == pytest.approx(steps.loc[k - 1, "site.y_m"])
+    assert steps["target_x_m"].iloc[1:].tolist() == pytest.approx(
+        steps["site.x_m"].iloc[:-1].tolist())
+    assert steps["target_y_m"].iloc[1:].tolist() == pytest.approx(
+        steps["site.y_m"].iloc[:-1].tolist())
+    assert (steps.loc[1, "target_x_m"], steps.loc[1, "target_y_m"]) != (5.0, -5.0)
     assert rec["metrics"]["descent"]["n_steps"] == 4
     assert not (sdir / ".steps-scratch").exists()
 
@@ -74,12 +72,12 @@ def test_example_configs_validate(path):
     assert samples and len({s.sample_id for s in samples}) == len(samples)
 
 
-def test_truth_labels_on_the_fused_grid(tmp_path, variant):
+def test_truth_labels_on_the_fused_grid(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
     from landsight.hazard.maps import HazardMap
     from landsight.studies.pipeline import make_terrain
 
-    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}
     study = parse_study(doc)
     run_study_inline(study, tmp_path / "o", threads=1)
@@ -126,12 +124,12 @@ def _same_site_under_perturbation(study, sdir):
         assert sel.meets_threshold == rec["meets_threshold"]
 
 
-def test_study_truth_model_and_lander_preset(tmp_path, variant):
+def test_study_truth_model_and_lander_preset(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
     from landsight.hazard.truth import ground_truth
     from landsight.studies.pipeline import make_terrain
 
-    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["lidar"], truth="plane-fit",
                lander={"preset": "hda-reference"}, site={"rule": "paper"})
     study = parse_study(doc)
@@ -151,15 +149,15 @@ def test_study_truth_model_and_lander_preset(tmp_path, variant):
         "UNSAFE", "VERY-RISKY", "RISKY", "SAFE")
 
 
-def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant):
+def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_descent):
     import numpy as np
 
     from landsight.core.exr import read_exr
     from landsight.renderers.backend import set_thread_count
-    from landsight.studies.config import Sample
     from landsight.studies.pipeline import _world_key, _WorldMemo, run_frame, sample_seed
+    from landsight.studies.sweep import Sample
 
-    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}
     doc["sweep"] = {"sun.elevation_deg": [20.0, 50.0]}
     samples = expand_sweep(parse_study(doc))
@@ -195,7 +193,7 @@ def test_demo_study_sites_have_no_knife_edge(tmp_path, variant):
                                       sample.sample_id)
 
 
-def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant):
+def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny_descent):
     """A resumed sample (world built under its own sun) matches the one computed after
     another sample (world moved to its sun): disc sun, new elevation and azimuth."""
     import numpy as np
@@ -204,7 +202,7 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant):
     from landsight.renderers.backend import thread_count
     from landsight.studies.pipeline import _WorldMemo, run_frame, sample_seed
 
-    doc = {k: v for k, v in TINY_DESCENT.items() if k != "descent"}
+    doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["camera"], sun={"disc": True},
                sweep={"sun.elevation_deg": [20.0, 50.0], "sun.azimuth_deg": [45.0, 300.0]})
     samples = expand_sweep(parse_study(doc))

@@ -24,40 +24,19 @@ import pytest
 from landsight.core.exr import read_exr
 from landsight.studies.cli import main
 
-#: A 4-sample study: two suites x two sun elevations (runs in a few seconds per sample).
-TINY = """
-name = "tiny-report"
-seed = 7
-[terrain]
-kind = "default"
-size_cells = 64
-cell_size_m = 0.5
-[spacecraft]
-altitude_m = 60.0
-[sensors.camera]
-resolution_px = 48
-spp = 2
-fov_deg = 40.0
-[sensors.lidar]
-beams = 24
-subrays = 4
-[sensors.radar]
-beams = 4
-subrays = 64
-[sweep]
-"suite" = [["camera", "lidar", "radar"], ["lidar", "radar"]]
-"sun.elevation_deg" = [15.0, 45.0]
-"""
+#: The tiny study (tests/conftest.py) as 4 samples: two suites x two sun elevations.
+SWEEP = ('"suite" = [["camera", "lidar", "radar"], ["lidar", "radar"]]\n'
+         '"sun.elevation_deg" = [15.0, 45.0]')
 
 
 @pytest.fixture(scope="module")
-def study_dir(tmp_path_factory) -> Path:
+def study_dir(tmp_path_factory, tiny_study) -> Path:
     from landsight.studies.config import load_study
     from landsight.studies.runner import run_study_inline
 
     tmp = tmp_path_factory.mktemp("report")
     f = tmp / "tiny.toml"
-    f.write_text(TINY)
+    f.write_text(tiny_study(name="tiny-report", sweep=SWEEP))
     out = tmp / "study"
     summary = run_study_inline(load_study(f), out, threads=2)
     assert summary.done == 4, summary.failures

@@ -23,32 +23,22 @@ SUITES = ("camera+lidar+radar", "lidar+radar")
 SENSORS = ("camera", "lidar", "radar", "fused")
 
 
-#: tests/studies/test_pipeline.py's TINY_DESCENT with three steps, swept over suite x target:
-#: only pooled parameters (a group and a replicate). 105, 80, 55 m: the radar (minimum
-#: range 100 m) sees the first step only.
-TINY_DESCENT = {
-    "name": "tiny-descent-report", "seed": 3,
-    "terrain": {"kind": "default", "size_cells": 96, "cell_size_m": 0.5},
-    "sensors": {"camera": {"resolution_px": 48, "spp": 1, "fov_deg": 50.0},
-                "lidar": {"beams": 24, "subrays": 4, "fov_deg": 30.0},
-                "radar": {"beams": 4, "subrays": 64}},
-    "site": {"target_x_m": 5.0, "target_y_m": -5.0},
-    "descent": {"start_altitude_m": 105.0, "end_altitude_m": 55.0, "descent_rate_m_s": 25.0,
-                "time_step_s": 1.0, "drift_x_m_s": 1.0,
-                "max_lateral_speed_m_s": 0.0},
-    "sweep": {"suite": [["camera", "lidar", "radar"], ["lidar", "radar"]],
-              "site.target_x_m": [-6.0, 6.0]},
-}
-
-
 @pytest.fixture(scope="module")
-def descent_dir(tmp_path_factory) -> Path:
+def descent_dir(tmp_path_factory, tiny_descent) -> Path:
+    """The tiny descent (tests/conftest.py) with three steps, swept over suite x target:
+    only pooled parameters (a group and a replicate). 105, 80, 55 m: the radar (minimum
+    range 100 m) sees the first step only."""
     from landsight.studies.config import parse_study
     from landsight.studies.report import build_report
     from landsight.studies.runner import run_study_inline
 
+    doc = tiny_descent()
+    doc["name"] = "tiny-descent-report"
+    doc["descent"]["start_altitude_m"] = 105.0
+    doc["sweep"] = {"suite": [["camera", "lidar", "radar"], ["lidar", "radar"]],
+                    "site.target_x_m": [-6.0, 6.0]}
     out = tmp_path_factory.mktemp("descent-report") / "study"
-    summary = run_study_inline(parse_study(TINY_DESCENT), out, threads=2)
+    summary = run_study_inline(parse_study(doc), out, threads=2)
     assert summary.done == 4, summary.failures
     build_report(out, max_panels=1, view3d=False)
     return out

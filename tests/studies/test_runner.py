@@ -21,31 +21,8 @@ import pytest
 from landsight.core.exr import read_exr
 from landsight.studies.cli import main
 
-TINY = """
-name = "tiny"
-seed = 7
-[terrain]
-kind = "default"
-size_cells = 64
-cell_size_m = 0.5
-[spacecraft]
-altitude_m = 60.0
-[sensors.camera]
-resolution_px = 48
-spp = 2
-fov_deg = 40.0
-[sensors.lidar]
-beams = 24
-subrays = 4
-[sensors.radar]
-beams = 4
-subrays = 64
-[sweep]
-"sun.elevation_deg" = [15.0, 45.0]
-"""
 
-
-def _write_study(tmp_path: Path, text: str = TINY, name: str = "study.toml") -> Path:
+def _write_study(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
     f = tmp_path / name
     f.write_text(text)
     return f
@@ -74,8 +51,8 @@ def _metrics(folder: Path) -> list[dict]:
     return recs
 
 
-def test_run_local_cluster_and_determinism(tmp_path):
-    study = _write_study(tmp_path)
+def test_run_local_cluster_and_determinism(tmp_path, tiny_study):
+    study = _write_study(tmp_path, tiny_study())
     out1, out2 = tmp_path / "a", tmp_path / "b"
     assert main(["run", str(study), "--out", str(out1), "--workers", "2", "--no-progress"]) == 0
     assert main(["run", str(study), "--out", str(out2), "--workers", "1", "--no-progress"]) == 0
@@ -90,15 +67,15 @@ def test_run_local_cluster_and_determinism(tmp_path):
     assert _metrics(out1) == _metrics(out2)
 
 
-def test_rerun_skips_and_foreign_folder_refused(tmp_path, capsys):
-    study = _write_study(tmp_path)
+def test_rerun_skips_and_foreign_folder_refused(tmp_path, capsys, tiny_study):
+    study = _write_study(tmp_path, tiny_study())
     out = tmp_path / "o"
     assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("samples/*/*")}
     assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     assert "2 already done" in capsys.readouterr().out
     assert {p: p.stat().st_mtime_ns for p in out.glob("samples/*/*")} == stamps
-    other = _write_study(tmp_path, TINY.replace('name = "tiny"', 'name = "other"'), "o.toml")
+    other = _write_study(tmp_path, tiny_study(name="other"), "o.toml")
     assert main(["run", str(other), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "--out" in err and "different study" in err and len(err.strip().splitlines()) == 1
@@ -117,20 +94,19 @@ def test_rerun_skips_and_foreign_folder_refused(tmp_path, capsys):
     assert (plain / "notes.txt").read_text() == "mine"
 
 
-def test_bad_study_writes_nothing(tmp_path, capsys):
-    bad = _write_study(tmp_path, TINY + '\n[lander]\nfootprint_m = -1\n', "bad.toml")
+def test_bad_study_writes_nothing(tmp_path, capsys, tiny_study):
+    bad = _write_study(tmp_path, tiny_study() + '\n[lander]\nfootprint_m = -1\n', "bad.toml")
     out = tmp_path / "never"
     assert main(["run", str(bad), "--out", str(out), "--no-progress"]) == 2
     assert "lander.footprint_m" in capsys.readouterr().err
     assert not out.exists()
 
 
-def test_sigkill_midway_then_resume(tmp_path):
+def test_sigkill_midway_then_resume(tmp_path, tiny_study):
     """Killed twice at different points, with a second run refused while the first one
     writes: every finished sample survives, none is recomputed, the rerun completes."""
     elevations = [float(e) for e in range(10, 70, 5)]  # 12 samples
-    text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
-                        f'"sun.elevation_deg" = {elevations}')
+    text = tiny_study(sweep=f'"sun.elevation_deg" = {elevations}')
     text = text.replace("resolution_px = 48\nspp = 2", "resolution_px = 160\nspp = 8")
     study = _write_study(tmp_path, text)
     out = tmp_path / "k"
@@ -205,8 +181,8 @@ def dask_cluster(tmp_path):
             p.kill()
 
 
-def test_run_on_external_scheduler(tmp_path, dask_cluster):
-    study = _write_study(tmp_path)
+def test_run_on_external_scheduler(tmp_path, dask_cluster, tiny_study):
+    study = _write_study(tmp_path, tiny_study())
     out = tmp_path / "ext"
     assert main(["run", str(study), "--out", str(out), "--scheduler", dask_cluster,
                  "--no-progress"]) == 0
@@ -214,7 +190,7 @@ def test_run_on_external_scheduler(tmp_path, dask_cluster):
     assert len(recs) == 2
 
 
-def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path):
+def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path, tiny_study):
     from landsight.scenes.dem import save_geotiff
     from landsight.scenes.procedural import generate
 
@@ -222,8 +198,7 @@ def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path):
     good = save_geotiff(tmp_path / "good.tif", t.elevation_m, t.grid)
     broken = tmp_path / "broken.tif"
     broken.write_bytes(b"not a GeoTIFF at all")
-    text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
-                        f'"terrain.dem" = ["{broken}", "{good}"]')
+    text = tiny_study(sweep=f'"terrain.dem" = ["{broken}", "{good}"]')
     study = _write_study(tmp_path, text)
     out = tmp_path / "f"
     assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 1
@@ -236,9 +211,9 @@ def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path):
     assert sorted(df["status"]) == ["done", "failed"]
 
 
-def test_replace_deletes_only_what_the_other_study_wrote(tmp_path, capsys):
-    study = _write_study(tmp_path)
-    other = _write_study(tmp_path, TINY.replace('name = "tiny"', 'name = "other"'), "o.toml")
+def test_replace_deletes_only_what_the_other_study_wrote(tmp_path, capsys, tiny_study):
+    study = _write_study(tmp_path, tiny_study())
+    other = _write_study(tmp_path, tiny_study(name="other"), "o.toml")
     out = tmp_path / "o"
     assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     capsys.readouterr()
@@ -260,7 +235,8 @@ def test_replace_deletes_only_what_the_other_study_wrote(tmp_path, capsys):
     assert (fake / "data.bin").is_file()
 
 
-def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_path, capsys):
+def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_path, capsys,
+                                                                          tiny_study):
     import json
     import os
     import shutil
@@ -270,7 +246,7 @@ def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_pat
 
     from landsight.studies.store import LOCK_FILE
 
-    study = _write_study(tmp_path)
+    study = _write_study(tmp_path, tiny_study())
     out = tmp_path / "o"
     assert main(["run", str(study), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
     first = sorted(out.glob("samples/*"))[0]
@@ -305,7 +281,7 @@ def test_sample_errors_name_the_study_key(tmp_path):
     assert "sensors.camera.window_m: window" in summary.failures[0]["error"]
 
 
-def test_runner_holds_a_bounded_number_of_tasks(tmp_path, monkeypatch):
+def test_runner_holds_a_bounded_number_of_tasks(tmp_path, monkeypatch, tiny_study):
     """The scheduler never holds more than a few tasks per worker, however long the
     study (here: 2 in flight for 6 samples on one worker)."""
     import threading
@@ -332,8 +308,7 @@ def test_runner_holds_a_bounded_number_of_tasks(tmp_path, monkeypatch):
         return fut
 
     monkeypatch.setattr(distributed.Client, "submit", counting_submit)
-    text = TINY.replace('"sun.elevation_deg" = [15.0, 45.0]',
-                        '"sun.elevation_deg" = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]')
+    text = tiny_study(sweep='"sun.elevation_deg" = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]')
     study = _write_study(tmp_path, text)
     assert main(["run", str(study), "--out", str(tmp_path / "o"), "--workers", "1",
                  "--no-progress"]) == 0

@@ -1,11 +1,13 @@
 """The camera against a real image: Gale crater DEM rendered under a fitted sun vs HiRISE.
 
-The radiometric models of the camera (:mod:`landsight.renderers.regolith`) are checked against a
-real orbital image of the same ground. ``../shared/data/real/mars_gale_1m`` holds a 1 m
-DEM of a dune field and outcrop in Gale crater (Mars2000 equidistant cylindrical, sphere
-of radius 3 396 190 m) and the HiRISE orthoimage of that ground as web-map tiles (TMS
-scheme, y counted from the south, spherical web-mercator on the same sphere; see
-docs/data.md). This module
+An example script (not part of the installed package): the radiometric models of the
+camera (:mod:`landsight.renderers.regolith`) are checked against a real orbital image of
+the same ground. It needs the ``mars_gale_1m`` folder of the real-data collection
+described in docs/data.md (never copied into the repository): ``dem.tif``, a 1 m DEM of
+a dune field and outcrop in Gale crater (Mars2000 equidistant cylindrical, sphere of
+radius 3 396 190 m), and ``ortho_tiles/``, the HiRISE orthoimage of that ground as
+web-map tiles (TMS scheme, y counted from the south, spherical web-mercator on the same
+sphere). The script
 
 1. georeferences the tiles: tile pixel -> (lon, lat) by the spherical-mercator tile
    formulas, (lon, lat) -> DEM metres by ``x = R lon``, ``y = R lat`` (the DEM's
@@ -17,13 +19,13 @@ docs/data.md). This module
 3. fits the sun azimuth and elevation that maximise the Pearson correlation between the
    rendered and the real image over the footprint: a coarse grid (Lambert) followed by a
    Nelder-Mead refinement per reflectance model;
-4. writes the figure real / rendered / difference (both images standardised) for the
-   README and prints the correlations per model.
+4. prints the fit per model (a table, then one JSON line) and, with ``--out``, writes
+   the figure real / rendered / difference (both images standardised).
 
 The surface albedo is uniform (the DEM carries no albedo), so dark dune sand and bright
 outcrop are a difference no reflectance model can explain: correlations measure shading
-and shadows only. The dataset's image and acquisition geometry are not given in the
-data's docs/data.md, so the fitted sun is this example's result, not a catalogued value.
+and shadows only. The dataset's image and acquisition geometry are not given with the
+data (docs/data.md), so the fitted sun is this example's result, not a catalogued value.
 
 What the fit can and cannot tell: the sun **azimuth** is sharply determined (the
 correlation changes sign across it), the **elevation** hardly: to first order in the
@@ -34,29 +36,21 @@ elevations from 5 to 60 deg (measured), so the fitted elevation is one point of 
 plateau. Model differences (a few 0.001 in r) are of the same size as the spread of
 the correlation between quadrants of the footprint (:func:`quadrant_correlations`).
 
-Result on this data (320 x 320 m footprint at 1 m, 4 spp, llvm_ad_rgb; the figure is
-``docs/img/gale_fit.png``), sun azimuth / elevation in degrees and Pearson r:
+The result on this data (the fitted sun and r per model, full resolution, 4 spp) and
+the figure it writes, ``docs/img/gale_fit.png``, are in docs/rendering.md.
 
-================  =======  =========  ======
-model             azimuth  elevation  r
-================  =======  =========  ======
-lambert           331.64   15.61      0.3655
-lommel-seeliger   331.32   89.00      0.3681
-lunar-lambert     331.35   21.04      0.3618
-hapke             331.24   14.32      0.3632
-================  =======  =========  ======
+Usage::
 
-The azimuth agrees between models to 0.4 deg and with a render-free first-order
-estimate (regression of the image on the DEM gradients, 331.2 deg); the elevations are
-points on the plateau described above.
-
-Usage: ``.venv/bin/python -m landsight.studies.realimage [--out docs/img/gale_fit.png]``
+    .venv/bin/python examples/gale_real_image.py path/to/mars_gale_1m/dem.tif \\
+        [--out docs/img/gale_fit.png] [--spp 4] [--downsample 1] [--models lambert,hapke]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -65,9 +59,6 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.scenes.grid import GeoGrid
 
-ROOT = Path(__file__).resolve().parents[1]
-#: The Gale crater data folder (never copied into the repository).
-GALE_DIR = ROOT.parent / "shared" / "data" / "real" / "mars_gale_1m"
 #: Radius of the Mars2000 sphere of both the DEM and the tiles, metres.
 MARS_RADIUS_M = 3396190.0
 #: Web-map tile edge, pixels.
@@ -121,7 +112,7 @@ class Mosaic:
     row0: int  # global pixel row (from the north) of image row 0
 
 
-def load_mosaic(folder: Path = GALE_DIR / "ortho_tiles", zoom: int = 17) -> Mosaic:
+def load_mosaic(folder: Path, zoom: int = 17) -> Mosaic:
     """Stitch every ``{zoom}/{x}/{y}.png`` TMS tile of ``folder`` into one gray image."""
     import cv2
 
@@ -287,16 +278,18 @@ class GaleSetup:
     downsample: int
 
 
-def load_gale(folder: Path = GALE_DIR, zoom: int = 17, downsample: int = 1) -> GaleSetup:
+def load_gale(dem: Path, tiles: Path | None = None, zoom: int = 17,
+              downsample: int = 1) -> GaleSetup:
     """Load the DEM and the orthoimage on the DEM cells of the tiles' footprint.
 
-    ``downsample`` > 1 renders and compares on k x k blocks of cells (fast tests).
+    ``tiles`` defaults to the ``ortho_tiles`` folder beside ``dem``; ``downsample`` > 1
+    renders and compares on k x k blocks of cells (fast tests).
     """
     from landsight.scenes.dem import load_dem
 
-    folder = Path(folder)
-    terrain = load_dem(folder / "dem.tif")
-    mosaic = load_mosaic(folder / "ortho_tiles", zoom)
+    dem = Path(dem)
+    terrain = load_dem(dem)
+    mosaic = load_mosaic(dem.parent / "ortho_tiles" if tiles is None else Path(tiles), zoom)
     img, valid = image_on_grid(mosaic, terrain.grid)
     window = footprint_grid(terrain.grid, valid)
     g = terrain.grid
@@ -405,39 +398,58 @@ def write_figure(real: np.ndarray, rendered: np.ndarray, path: Path, title: str)
     return path
 
 
-def run_example(folder: Path = GALE_DIR, out: Path | None = ROOT / "docs" / "img" / "gale_fit.png",
-                spp: int = 4, models: tuple[str, ...] = MODELS) -> list[SunFit]:
-    """The whole example: coarse grid with Lambert, refinement per model, figure."""
-    setup = load_gale(folder)
+def run_example(dem: Path, out: Path | None = None, spp: int = 4,
+                models: tuple[str, ...] = MODELS, downsample: int = 1) -> list[SunFit]:
+    """The whole example: coarse grid with Lambert, refinement per model, figure.
+
+    Lambert is always fitted first (its coarse grid starts every other model's
+    refinement); ``out`` None writes no figure.
+    """
+    setup = load_gale(dem, downsample=downsample)
     lam = fit_sun(setup, "lambert", spp=spp)
     fits = [lam] + [fit_sun(setup, m, start=(lam.azimuth_deg, lam.elevation_deg), spp=spp,
                             step_deg=4.0) for m in models if m != "lambert"]
     best = max(fits, key=lambda f: f.correlation)
     if out is not None:
+        w = setup.window
         rendered = render_at(setup, best.reflectance, best.azimuth_deg, best.elevation_deg)
         write_figure(setup.real, rendered, out,
-                     f"Gale crater, {setup.window.cols} x {setup.window.rows} m: {best.reflectance}"
-                     f", sun az {best.azimuth_deg:.1f} el {best.elevation_deg:.1f} deg, "
-                     f"r = {best.correlation:.3f}")
+                     f"Gale crater, {w.cols * w.cell_size_m:g} x {w.rows * w.cell_size_m:g} m: "
+                     f"{best.reflectance}, sun az {best.azimuth_deg:.1f} el "
+                     f"{best.elevation_deg:.1f} deg, r = {best.correlation:.3f}")
     return fits
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", default=str(GALE_DIR), help="mars_gale_1m folder")
-    ap.add_argument("--out", default=str(ROOT / "docs" / "img" / "gale_fit.png"),
-                    help="figure path (PNG)")
+    ap.add_argument("dem", nargs="?", help="the Gale DEM, mars_gale_1m/dem.tif (docs/data.md)")
+    ap.add_argument("--out", help="figure path (PNG); default: no figure")
     ap.add_argument("--spp", type=int, default=4, help="samples per pixel of the fit renders")
+    ap.add_argument("--downsample", type=int, default=1,
+                    help="compare on k x k blocks of DEM cells (default 1: full resolution)")
+    ap.add_argument("--models", default=",".join(MODELS),
+                    help=f"reflectance models, comma-separated (default {','.join(MODELS)})")
     args = ap.parse_args(argv)
+    models = tuple(m for m in args.models.split(",") if m)
+    why = ("give the DEM path, e.g. path/to/mars_gale_1m/dem.tif (see docs/data.md)"
+           if args.dem is None else
+           f"DEM {args.dem} does not exist" if not Path(args.dem).is_file() else
+           f"models must be among {','.join(MODELS)}" if set(models) - set(MODELS) else
+           "--spp and --downsample must be >= 1" if min(args.spp, args.downsample) < 1 else None)
+    if why is not None:
+        print(f"usage: {ap.prog} DEM [--out PNG] [--spp N] [--downsample K] [--models M,...]: "
+              f"{why}", file=sys.stderr)
+        return 2
     from landsight.renderers.backend import set_variant
 
     set_variant()
-    fits = run_example(Path(args.data), Path(args.out), args.spp)
+    fits = run_example(Path(args.dem), args.out and Path(args.out), args.spp, models,
+                       args.downsample)
     print(f"{'model':<16} {'azimuth':>8} {'elevation':>9} {'r':>7} {'renders':>7}")
     for f in fits:
         print(f"{f.reflectance:<16} {f.azimuth_deg:8.2f} {f.elevation_deg:9.2f} "
               f"{f.correlation:7.4f} {f.evaluations:7d}")
-    print(f"figure: {args.out}")
+    print(json.dumps({"fits": [f.to_dict() for f in fits], "figure": args.out}))
     return 0
 
 

@@ -1,0 +1,128 @@
+"""CLI options into study-config sections: one validation for both.
+
+A command does not check its numbers itself: it names, for each option, the config
+key it fills (``--resolution`` -> ``sensors.camera.resolution_px``), and the section's
+pydantic model (:mod:`landsight.studies.config`) validates the values with the ranges
+the models below define. An error comes back as one line naming the *option*
+(:class:`landsight.core.errors.InputError`), never the config key the user did not type.
+The models are then built from the section by :mod:`landsight.studies.build`, as the
+study pipeline does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ValidationError
+
+from landsight.core.errors import InputError
+from landsight.scenes.terrain import Terrain
+from landsight.studies.config import TerrainConfig
+from landsight.studies.validation import validation_message
+
+Section = TypeVar("Section", bound=BaseModel)
+
+_INTEGER = re.compile(r"[+-]?\d+")
+
+
+def option_value(text: Any, option: str) -> Any:
+    """A CLI string as the scalar it spells: int, then float, else the string itself.
+
+    Non-strings (flags, lists, dicts) pass through. NaN and infinities are refused here,
+    naming ``option``, because no option of this CLI takes them.
+    """
+    if not isinstance(text, str):
+        return text
+    s = text.strip()
+    if _INTEGER.fullmatch(s):
+        return int(s, 10)
+    try:
+        value = float(s)
+    except ValueError:
+        return text
+    if not math.isfinite(value):
+        raise InputError(option, f"must be a finite number, got {text!r}")
+    return value
+
+
+def fill(section: type[Section], values: Mapping[str, tuple[str, Any]]) -> Section:
+    """Validate one config section from CLI options.
+
+    Parameters
+    ----------
+    section : pydantic model class
+        The study-config section (e.g. :class:`landsight.studies.config.CameraConfig`).
+    values : mapping
+        ``config key -> (option name, raw value)``; a raw value of None leaves the key
+        at the section's default.
+
+    Raises
+    ------
+    InputError
+        Naming the option (or, for a check across options, the first option involved).
+    """
+    options = {key: option for key, (option, _) in values.items()}
+    data = {key: option_value(raw, options[key]) for key, (_, raw) in values.items()
+            if raw is not None}
+    try:
+        return section.model_validate(data)
+    except ValidationError as exc:
+        raise _as_option_error(exc, options, section) from None
+
+
+def _as_option_error(exc: ValidationError, options: Mapping[str, str],
+                     section: type[BaseModel]) -> InputError:
+    err = exc.errors()[0]
+    cause = (err.get("ctx") or {}).get("error")
+    key = str(err["loc"][0]) if err["loc"] else ""
+    if isinstance(cause, InputError):  # a model's own check, naming its field
+        key = cause.field.split(".")[-1] if cause.field.split(".")[-1] in options else key
+        message = cause.message
+    else:
+        message = validation_message(err, section)
+    option = options.get(key) or next(iter(options.values()), section.__name__)
+    return InputError(option, message)
+
+
+def terrain_section(args: argparse.Namespace, bytes_per_cell: float, what: str,
+                    default_kind: str | None = "default",
+                    seed: Any = None) -> TerrainConfig:
+    """The ``terrain`` section of the options of :func:`~landsight.studies.cli.options.
+    add_terrain_options`; the memory the command needs for a procedural terrain
+    (``bytes_per_cell`` per cell, ``what`` names it) is checked here too.
+
+    ``default_kind`` None: one of ``--terrain`` and ``--dem`` is required. ``seed``:
+    the terrain seed's raw value (default ``--seed``).
+    """
+    from landsight.studies.cli.options import require_memory
+
+    if args.terrain is not None and args.dem is not None:
+        raise InputError("--terrain", "give either --terrain or --dem, not both")
+    if default_kind is None and args.terrain is None and args.dem is None:
+        raise InputError("--dem", "give exactly one of --dem PATH or --terrain KIND")
+    cfg = fill(TerrainConfig, {
+        "kind": ("--terrain", args.terrain), "dem": ("--dem", args.dem),
+        "size_cells": ("--terrain-size", args.terrain_size),
+        "cell_size_m": ("--terrain-cell-size", args.terrain_cell_size),
+        "seed": ("--seed", args.seed if seed is None else seed)})
+    if cfg.dem is None:
+        n = cfg.size_cells
+        require_memory("--terrain-size", bytes_per_cell * n * n, f"{what} of a {n} x {n} "
+                                                                 "terrain")
+    return cfg
+
+
+def load_terrain(cfg: TerrainConfig) -> Terrain:
+    """The terrain of a ``terrain`` section; errors name the option."""
+    from landsight.studies import build
+
+    try:
+        return build.terrain(cfg)
+    except InputError as exc:  # name the option, not the loader's argument
+        option = {"size_cells": "--terrain-size", "cell_size_m": "--terrain-cell-size",
+                  "seed": "--seed"}.get(exc.field, "--dem" if cfg.dem else exc.field)
+        raise InputError(option, exc.message) from None

@@ -1,0 +1,53 @@
+"""One figure of the report as files: its PNG, the CSV of the numbers behind it, a caption."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+from landsight.studies.figures.style import save_png
+from landsight.studies.store import atomic_write_bytes
+
+
+@dataclass(frozen=True)
+class FigureItem:
+    """One figure of the report (or the reason it could not be drawn).
+
+    Parameters
+    ----------
+    key : str
+        File stem under ``DIR/report/`` and HTML anchor.
+    title, caption : str
+        Shown on the page.
+    png, csv : Path or None
+        The written files; ``png`` is None when ``note`` says why there is no image.
+    note : str
+        Why the figure is missing (empty when it is there).
+    """
+
+    key: str
+    title: str
+    caption: str
+    png: Path | None = None
+    csv: Path | None = None
+    note: str = ""
+
+
+def write_csv(path: Path, table: pd.DataFrame | list[dict]) -> Path:
+    """Write a table (a frame or a list of row dicts) as CSV, atomically."""
+    frame = pd.DataFrame(table) if isinstance(table, list) else table.infer_objects()
+    return atomic_write_bytes(path, frame.to_csv(index=False).encode())
+
+
+def write_figure(fig: Figure, table: pd.DataFrame | list[dict], out_dir: Path, key: str
+                 ) -> tuple[Path, Path]:
+    """Write ``fig`` as ``out_dir/key.png`` and ``table`` as ``out_dir/key.csv``; the
+    figure is cleared afterwards (its memory freed). Returns ``(png, csv)``."""
+    try:
+        png = save_png(fig, out_dir / f"{key}.png")
+    finally:
+        fig.clear()
+    return png, write_csv(out_dir / f"{key}.csv", table)

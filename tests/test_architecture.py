@@ -1,0 +1,200 @@
+"""The package's shape: one installed namespace, layers that import one way, no cycles,
+modules of one job, documentation that resolves inside the repository.
+
+The import graph is read from the source with :mod:`ast` (every ``import``, at module
+level or inside a function, since a lazy import is still a dependency), so that these
+checks see what the code says, not what one interpreter session happened to load.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import networkx as nx
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Repository folder -> installed package (pyproject.toml's package-dir).
+LAYERS = {"core": "landsight.core", "scenes": "landsight.scenes",
+          "renderers": "landsight.renderers", "hazard": "landsight.hazard",
+          "fusion": "landsight.fusion", "studies": "landsight.studies",
+          "landsight": "landsight"}
+#: What each layer may import (besides itself): the arrows of the architecture.
+ALLOWED = {
+    "core": set(),
+    "scenes": {"core"},
+    "renderers": {"core", "scenes"},
+    "hazard": {"core", "scenes"},
+    "fusion": {"core", "scenes", "hazard"},
+    "studies": {"core", "scenes", "renderers", "hazard", "fusion"},
+    "landsight": {"core", "scenes", "renderers", "hazard", "fusion", "studies"},
+}
+#: Module size past which a module is doing more than one job.
+MAX_MODULE_LINES = 500
+#: Modules that touch files; hazard and fusion are pure array code.
+FILE_IO_MODULES = {"OpenEXR", "rasterio", "imageio", "tifffile", "h5py", "shutil", "tempfile"}
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for folder, package in LAYERS.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            rel = path.relative_to(ROOT / folder).with_suffix("")
+            parts = [] if rel.parts == ("__init__",) else list(rel.parts)
+            if parts and parts[-1] == "__init__":
+                parts = parts[:-1]
+            mods[".".join([package, *parts])] = path
+    return mods
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Fully qualified names this module imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            found.add(base)
+            found.update(f"{base}.{a.name}" for a in node.names)
+    return found
+
+
+def _graph() -> nx.DiGraph:
+    g = nx.DiGraph()
+    for name, path in MODULES.items():
+        g.add_node(name)
+        for target in _imports(name, path):
+            while target and target not in MODULES:
+                target = target.rpartition(".")[0]
+            # importing a submodule runs its parents' __init__: not a dependency of note
+            if target and target != name and not name.startswith(target + "."):
+                if target != "landsight":
+                    g.add_edge(name, target)
+    return g
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "landsight"
+
+
+def test_the_modules_are_found():
+    # the checks below mean nothing on an empty graph
+    assert len(MODULES) > 80
+    assert {"landsight.core.errors", "landsight.hazard.thazard", "landsight.studies.cli"} \
+        <= set(MODULES)
+
+
+def test_no_import_cycles():
+    cycles = sorted(nx.simple_cycles(_graph()), key=len)
+    assert not cycles, f"{len(cycles)} import cycles, e.g. {' -> '.join(cycles[0])}"
+
+
+def test_layers_import_one_way():
+    bad = [f"{a} -> {b}" for a, b in _graph().edges
+           if _layer(b) != _layer(a) and _layer(b) not in ALLOWED[_layer(a)]]
+    assert not bad, "imports against the layering: " + "; ".join(sorted(bad)[:10])
+
+
+def test_nothing_imports_the_bare_folder_names():
+    bare = {"core", "scenes", "renderers", "hazard", "fusion", "studies"}
+    files = [*MODULES.values(), *ROOT.glob("tests/**/*.py"), *ROOT.glob("benchmarks/*.py"),
+             *ROOT.glob("docs/*.py"), *ROOT.glob("examples/*.py")]
+    bad = []
+    for path in files:
+        for target in _imports("x", path):
+            if target.split(".")[0] in bare:
+                bad.append(f"{path.relative_to(ROOT)}: {target}")
+    assert not bad, "imports by the folder name instead of landsight.*: " + "; ".join(bad[:10])
+
+
+def test_hazard_and_fusion_do_no_file_io():
+    bad = []
+    for name, path in MODULES.items():
+        if _layer(name) not in ("hazard", "fusion"):
+            continue
+        imported = {t.split(".")[0] for t in _imports(name, path)}
+        bad += [f"{name} imports {m}" for m in sorted(imported & FILE_IO_MODULES)]
+        bad += [f"{name} imports {t}" for t in _imports(name, path)
+                if t.startswith(("landsight.core.exr", "landsight.core.png",
+                                 "landsight.core.geotiff", "landsight.core.atomic"))]
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name | ast.Attribute)
+                    and getattr(node.func, "id", getattr(node.func, "attr", "")) in
+                    ("open", "write_text", "write_bytes", "imwrite", "savez", "save")):
+                bad.append(f"{name}:{node.lineno} calls {ast.unparse(node.func)}")
+    assert not bad, "; ".join(bad[:10])
+
+
+def test_modules_hold_one_job():
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def test_docs_references_resolve_inside_the_repository():
+    """Every ``docs/...`` file a docstring names exists; nothing points outside the repo."""
+    outside = re.compile(r"\.\./shared|METHOD\.md|MITSUBA-NOTES\.md|SOURCES\.md")
+    named = re.compile(r"docs/[\w./-]+\.(?:md|png|py)")
+    bad = []
+    for name, path in MODULES.items():
+        text = path.read_text()
+        bad += [f"{name}: {m.group(0)}" for m in outside.finditer(text)]
+        bad += [f"{name}: {ref}" for ref in named.findall(text) if not (ROOT / ref).is_file()]
+    assert not bad, "; ".join(bad[:10])
+
+
+def test_the_facade_names_what_it_exports():
+    import landsight
+
+    assert sorted(landsight.__all__) == sorted(landsight._FACADE)
+    for name in landsight.__all__:
+        assert callable(getattr(landsight, name)), name
+    with pytest.raises(AttributeError):
+        landsight.not_a_name  # noqa: B018
+
+
+def test_the_wheel_installs_only_landsight(tmp_path):
+    """``pip install .`` puts one top-level package on the path, with its data files."""
+    src = tmp_path / "src"
+    src.mkdir()
+    for item in ("pyproject.toml", "README.md", *LAYERS):
+        path = ROOT / item
+        if path.is_dir():
+            shutil.copytree(path, src / item, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy2(path, src / item)
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps",
+                           "--no-build-isolation", "-q", "-w", str(tmp_path / "dist")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (wheel,) = (tmp_path / "dist").glob("landsight-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert tops == {"landsight"}
+    for data in ("landsight/hazard/rules/table1.toml", "landsight/fusion/rules/camera.toml",
+                 "landsight/hazard/landers/apollo-lm.toml",
+                 "landsight/studies/configs/demo.toml"):
+        assert data in names, data
+    # every module of the tree is in the wheel (a package missing from pyproject.toml's
+    # list would install a landsight that fails at import)
+    expected = {str(Path("landsight", *m.split(".")[1:])) for m in MODULES}
+    shipped = {n.removesuffix(".py").removesuffix("/__init__") for n in names
+               if n.endswith(".py")}
+    assert expected <= shipped, sorted(expected - shipped)[:5]
