@@ -61,12 +61,8 @@ def timed(fn, repeats: int) -> tuple[float, object]:
 
 def small_render_seconds(tscene, repeats: int) -> float:
     """Median time of a bare SMALL_PX^2 render at SMALL_SPP (after one warm-up)."""
-    from landsight.renderers.camera import (
-        CameraModel,
-        RenderSettings,
-        nadir_altitude_for_footprint,
-        render_radiance,
-    )
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel, nadir_altitude_for_footprint
     from landsight.scenes.pose import Pose
     from landsight.studies.cli.render import FOOTPRINT_FILL
 
@@ -92,16 +88,11 @@ def fidelity(terrain, repeats: int) -> None:
     """Reflectance models vs Lambert, disc vs point sun at equal penumbra noise."""
     import mitsuba as mi
 
-    from landsight.renderers.camera import (
-        CameraModel,
-        RenderSettings,
-        mitsuba_sensor,
-        nadir_altitude_for_footprint,
-        render_radiance,
-        trace_ground_truth,
-    )
+    from landsight.renderers.camera import RenderSettings, mitsuba_sensor, render_radiance
+    from landsight.renderers.intrinsics import CameraModel, nadir_altitude_for_footprint
     from landsight.renderers.regolith import preset_surface
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
     from landsight.scenes.pose import Pose
     from landsight.scenes.sun import Sun
     from landsight.studies.cli.render import FOOTPRINT_FILL
@@ -199,13 +190,12 @@ def main() -> None:
 
     from landsight.renderers.backend import set_variant
     from landsight.renderers.camera import (
-        CameraModel,
         RenderSettings,
         integrator_dict,
         mitsuba_sensor,
-        nadir_altitude_for_footprint,
         render_frame,
     )
+    from landsight.renderers.intrinsics import CameraModel, nadir_altitude_for_footprint
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
     from landsight.scenes.sun import Sun

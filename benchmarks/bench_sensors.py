@@ -13,13 +13,13 @@ processes; ratios within one process are what counts):
   needs from it), with only ``t`` (Dr.Jit then drops everything but the distance: the
   cheapest trace there is), and with default arguments (all flags, incoherent);
 * the ratios of the whole scan to each, and where the whole scan's time goes: the ray
-  kernel and beam reductions (:func:`landsight.renderers.rays.cast_beams`), the range measurement
-  and product, and the gridding.
+  kernel and beam reductions (:func:`landsight.renderers.ray_trace.cast_beams`), the range
+  measurement and product, and the gridding.
 
 Maps are gridded at each sensor's ground sample distance (0.5 m for the lidar's 1 mrad
 beams at 500 m). The per-face normal table the scans gather from
-(:func:`landsight.renderers.rays.face_normals`) is built once per scene, like the BVH, and reported
-with the scene build.
+(:func:`landsight.renderers.ray_trace.face_normals`) is built once per scene, like the BVH,
+and reported with the scene build.
 
 Where the lidar stands (2 cores, llvm_ad_rgb): its sub-ray directions are computed once
 per pattern in the sensor frame and only rotated in the kernel, so its ray kernel (about
@@ -81,7 +81,8 @@ def _bare(ts, scan, offsets, max_range_m, with_normals=False, default_call=False
     import drjit as dr
 
     from landsight.renderers.backend import mitsuba
-    from landsight.renderers.rays import COHERENT_MAX_SPREAD, beam_bases
+    from landsight.renderers.beam_pattern import beam_bases
+    from landsight.renderers.ray_trace import COHERENT_MAX_SPREAD
 
     mi = mitsuba()
     dirs = scan.directions.reshape(-1, 3)
@@ -129,7 +130,7 @@ def main(argv=None) -> int:
     from landsight.hazard.elevation_map import elevation_from_scan
     from landsight.renderers.lidar import LidarModel, scan_lidar
     from landsight.renderers.radar import RadarModel, scan_radar
-    from landsight.renderers.rays import cast_beams, face_normals, model_tangents
+    from landsight.renderers.ray_trace import cast_beams, face_normals
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
 
@@ -163,19 +164,13 @@ def main(argv=None) -> int:
 
         scan = whole()  # warm-up: JIT compile of the kernels
         offsets, weights = model.subrays_pattern()
-        tr, tu, _ = model_tangents(model)
-        if name == "lidar":
-            reduction, thr = model.return_mode, 1.0
-        else:
-            reduction = "leading_edge" if model.range_mode == "leading_edge" else "mean"
-            thr = float(10.0 ** (model.threshold_db / 10.0))
+        tr, tu, _ = model.beam_grid()
 
-        def cast(model=model, pose=pose, tr=tr, tu=tu, offsets=offsets, weights=weights,
-                 reduction=reduction, thr=thr):
+        def cast(model=model, pose=pose, tr=tr, tu=tu, offsets=offsets, weights=weights):
             cast_beams(ts, pose, tr, tu, offsets, weights, min_range_m=model.min_range_m,
                        max_range_m=model.max_range_m,
-                       max_incidence_deg=model.max_incidence_deg, reduction=reduction,
-                       threshold_rel=thr)
+                       max_incidence_deg=model.max_incidence_deg,
+                       range_mode=model.range_mode, threshold_rel=model.threshold_rel)
 
         def scan_only(model=model, pose=pose, scan_fn=scan_fn):
             scan_fn(ts, pose, model, seed=1)

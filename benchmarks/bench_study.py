@@ -19,10 +19,10 @@ one process, each run into its own fresh temporary folder:
   through ``Client.run``) and in the in-process loop: ``time.perf_counter`` wrappers,
   installed by monkeypatching, attribute time to the functions that call Mitsuba
   (:func:`landsight.renderers.camera.render_radiance`,
-  :func:`landsight.renderers.camera.trace_ground_truth`, the ray kernel of
-  :func:`landsight.renderers.rays.measure_beams`); further wrappers split the rest
-  into stages (exclusive times: a stage's own time minus that of wrapped stages it calls)
-  to name the hot spots outside rendering.
+  :func:`landsight.renderers.truth_trace.trace_ground_truth` as the camera module calls it,
+  the ray kernel of :func:`landsight.renderers.ray_trace.measure_beams`); further wrappers
+  split the rest into stages (exclusive times: a stage's own time minus that of wrapped
+  stages it calls) to name the hot spots outside rendering.
 
 Before the timed runs one sample runs in this process into a throw-away folder (it fills
 Dr.Jit's on-disk kernel cache, which the Dask workers then also use). Between timed runs
@@ -61,14 +61,14 @@ ALTITUDES_M = [120.0, 200.0, 300.0, 400.0]
 MITSUBA_CALLS = (
     ("landsight.renderers.camera", "render_radiance"),
     ("landsight.renderers.camera", "trace_ground_truth"),
-    ("landsight.renderers.rays", "_trace_jit"),
-    ("landsight.renderers.rays", "_cast_numpy"),
+    ("landsight.renderers.ray_trace", "_trace_jit"),
+    ("landsight.renderers.ray_trace", "_cast_numpy"),
 )
 
 #: Further stages of a sample, for the breakdown of the time outside Mitsuba. A function
 #: imported by name into another module is patched there too (second and later entries).
 STAGES = (
-    ("terrain generation", [("landsight.studies.pipeline", "make_terrain")]),
+    ("terrain generation", [("landsight.studies.build", "terrain")]),
     ("scene build, BVH (renderers.scene.build_scene)",
      [("landsight.renderers.scene", "build_scene")]),
     ("ground truth (hazard.truth.ground_truth)", [("landsight.hazard.truth", "ground_truth")]),
@@ -83,11 +83,11 @@ STAGES = (
                                                   ("landsight.renderers.radar", "scan_frame")]),
     ("scan EXR writes", [("landsight.renderers.scan", "write_scan")]),
     ("elevation gridding", [("landsight.hazard.elevation_map", "elevation_from_scan")]),
-    ("elevation GeoTIFF writes", [("landsight.hazard.elevation_map", "write_geotiff")]),
+    ("elevation GeoTIFF writes", [("landsight.studies.mapfiles", "write_elevation_map")]),
     ("lidar/radar T-hazard", [("landsight.hazard.thazard", "active_sensor_hazard")]),
-    ("hazard-map EXR writes", [("landsight.hazard.maps", "HazardMap.write")]),
+    ("hazard-map EXR writes", [("landsight.studies.mapfiles", "write_hazard_map")]),
     ("fusion (align, certainty, F-hazard)", [("landsight.fusion.pipeline", "fuse_sensors")]),
-    ("camera shadow on the fused grid", [("landsight.studies.pipeline", "_shadow_on_grid")]),
+    ("camera shadow on the fused grid", [("landsight.studies.step", "_shadow_on_grid")]),
     ("site selection", [("landsight.fusion.site", "select_site")]),
     ("metrics", [("landsight.studies.metrics", "cell_metrics")]),
 )

@@ -19,7 +19,8 @@ def main() -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
-    from landsight.hazard.contact import contact_geometry, lander_contact
+    from landsight.hazard.contact import lander_contact
+    from landsight.hazard.contact_geometry import contact_geometry
     from landsight.hazard.lander import load_lander
 
     s = 0.05

@@ -22,6 +22,9 @@ cells seen by all sensors are preferred. A cell no sensor saw is UNKNOWN in the 
 map. A cell seen only by sensors whose certainty is 0 there has no weighted average;
 its H is then the same average with equal weights over the sensors that saw it (a
 default of this project: the value is kept, and ``B = 0`` says it is uncertain).
+
+Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes a :class:`FusedMap` as
+EXR (and its :meth:`FusedMap.preview` as PNG) and reads it back.
 """
 
 from __future__ import annotations
@@ -29,18 +32,15 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from landsight.core.errors import InputError
-from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from landsight.core.png import write_png
 from landsight.fusion.contributions import ContributionTable
 from landsight.hazard.fuzzy.defuzz import peak_area_average
 from landsight.hazard.fuzzy.variables import FuzzyVariable
-from landsight.hazard.maps import HazardMap
+from landsight.hazard.maps import HazardMap, gray_preview
 from landsight.scenes.grid import GeoGrid
 
 FusionForm = Literal["literal", "general"]
@@ -241,10 +241,10 @@ class FusedMap:
     sensors : tuple of str
         Names of the fused sensors, in order.
     aligned : tuple of HazardMap
-        Each sensor's map on the common grid (empty after :meth:`read`).
+        Each sensor's map on the common grid (empty for a map read from a file).
     betas : tuple of ndarray
-        Each sensor's certainty factor per cell, 0 where it is UNKNOWN (empty after
-        :meth:`read`).
+        Each sensor's certainty factor per cell, 0 where it is UNKNOWN (empty for a map
+        read from a file).
     metadata : dict
         Provenance (forms, rule sets, altitude, ...), JSON-serialisable.
     """
@@ -270,41 +270,15 @@ class FusedMap:
     def unknown(self) -> np.ndarray:
         return self.hazard.unknown
 
-    def write(self, path: str | Path, compression: str = DEFAULT_COMPRESSION) -> Path:
-        """EXR with channels exactly ``H``, ``B``, ``unknown``; grid and metadata in the
-        header (readable as a HazardMap with value channel ``H`` too); ``compression`` one
-        of :data:`landsight.core.exr.COMPRESSIONS`."""
-        meta = {"grid": self.grid.to_dict(), "sensor": "fused", "value_channel": "H",
-                "sensors": list(self.sensors), "metadata": self.metadata}
-        return write_exr(path, {"H": self.hazard.value, "B": self.certainty,
-                                "unknown": self.unknown.astype(np.float32)}, meta,
-                         compression=compression)
-
-    @classmethod
-    def read(cls, path: str | Path) -> FusedMap:
-        """Read a file written by :meth:`write`."""
-        ch, meta = read_exr(path)
-        missing = {"H", "B", "unknown"} - set(ch)
-        if missing or "grid" not in meta:
-            raise InputError(str(path), f"not a fused map (missing {sorted(missing) or 'grid'})")
-        grid = GeoGrid.from_dict(meta["grid"])
-        hz = HazardMap(value=ch["H"], unknown=ch["unknown"] > 0.5, grid=grid, sensor="fused",
-                       metadata=meta.get("metadata", {}))
-        return cls(hazard=hz, certainty=ch["B"], sensors=tuple(meta.get("sensors", ())),
-                   metadata=meta.get("metadata", {}))
-
-    def to_png(self, path: str | Path) -> Path:
-        """Two panels side by side: H in the paper's gray scale (255 light = safe) and B
-        (white = certain); UNKNOWN drawn in dim red on both."""
+    def preview(self) -> np.ndarray:
+        """Two panels side by side as a uint8 BGR image: H in the paper's gray scale (255
+        light = safe) and B (white = certain), UNKNOWN in
+        :data:`landsight.hazard.maps.UNKNOWN_BGR` on both, a white gap between."""
         h = np.clip(self.hazard.value, 0, 255).astype(np.uint8)
         b = np.clip(self.certainty * 255.0 + 0.5, 0, 255).astype(np.uint8)
-        panels = []
-        for gray in (h, b):
-            bgr = np.stack([gray, gray, gray], axis=-1)
-            bgr[self.unknown] = (40, 40, 120)
-            panels.append(bgr)
+        panels = [gray_preview(gray, self.unknown) for gray in (h, b)]
         gap = np.full((self.grid.rows, max(2, self.grid.cols // 64), 3), 255, np.uint8)
-        return write_png(path, np.concatenate([panels[0], gap, panels[1]], axis=1))
+        return np.concatenate([panels[0], gap, panels[1]], axis=1)
 
 
 def fuse_maps(maps: Sequence[HazardMap], betas: Sequence[np.ndarray],

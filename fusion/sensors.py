@@ -82,7 +82,7 @@ class SensorMapInput:
         The T-hazard map. With ``frame="ground"`` its grid is in world metres (lidar and
         radar maps built from their own ranges); with ``frame="image"`` the array is in
         the sensor's image layout (row 0 = image top) and its grid is ignored until the
-        map is placed on the ground (:func:`landsight.fusion.alignment.place_image_map`).
+        map is placed on the ground (:func:`landsight.fusion.projection.place_image_map`).
     pose : Pose
         Pose of the **spacecraft** reference origin (position in world metres and
         attitude). The sensor's own world pose is ``mount.sensor_pose(pose)``

@@ -50,7 +50,7 @@ import numpy as np
 
 from landsight.core.errors import InputError, require_range
 from landsight.hazard.classes import CLASS_EDGES, CLASS_NAMES, SITE_THRESHOLD, hazard_class
-from landsight.hazard.contact import disc_mask
+from landsight.hazard.contact_geometry import disc_mask
 from landsight.hazard.maps import HazardMap
 
 #: Default safety threshold (see :mod:`landsight.hazard.classes`).

@@ -15,17 +15,19 @@ that real sensor point clouds go through exactly the same code as simulated ones
   interpolation from the surrounding known cells (nearest known cell where the
   interpolation is undefined), optionally only up to ``max_hole_cells`` cells per hole;
   filled cells stay marked in a separate ``filled`` mask and are no longer UNKNOWN.
+
+Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes the elevation as a
+GeoTIFF and reads it back.
 """
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.core.fields import set_array_fields
 from landsight.hazard.maps import UnknownMasked
 from landsight.scenes.grid import GeoGrid
 
@@ -63,14 +65,10 @@ class ElevationMap(UnknownMasked):
     _values = "elevation_m"  # what masked() masks (a class attribute, not a field)
 
     def __post_init__(self) -> None:
-        for name, dtype in (("elevation_m", np.float32), ("unknown", bool), ("filled", bool),
-                            ("count", np.int32)):
-            a = np.asarray(getattr(self, name), dtype=dtype)
-            self.grid.check_array(a, name)
-            object.__setattr__(self, name, a)
+        set_array_fields(self, {"elevation_m": np.float32, "unknown": bool, "filled": bool,
+                                "count": np.int32}, self.grid.check_array)
         object.__setattr__(self, "elevation_m",
                            np.where(self.unknown, np.float32(0), self.elevation_m))
-
 
 
 def grid_covering(x_m, y_m, cell_size_m: float, margin_m: float = 0.0) -> GeoGrid:
@@ -257,29 +255,3 @@ def elevation_from_scan(scan, cell_size_m: float | None = None, grid: GeoGrid | 
     return grid_points(x, y, z, grid, reducer=reducer, fill_holes=fill_holes,
                        max_hole_cells=max_hole_cells, metadata=meta)
 
-
-# --- GeoTIFF ------------------------------------------------------------------------------
-def write_geotiff(path: str | os.PathLike, emap: ElevationMap, crs=None) -> Path:
-    """Write the elevation as a float32 GeoTIFF with UNKNOWN cells as nodata (NaN).
-
-    Through :func:`landsight.scenes.dem.save_geotiff` (atomic write; ``crs`` as there, None for a
-    local frame).
-    """
-    from landsight.scenes.dem import save_geotiff
-
-    return save_geotiff(path, emap.elevation_m, emap.grid, nodata_mask=emap.unknown, crs=crs)
-
-
-def read_geotiff(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, GeoGrid]:
-    """Read an elevation GeoTIFF: ``(elevation_m float32, unknown bool, grid)``."""
-    import rasterio
-
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(str(path), "file does not exist")
-    with rasterio.open(path) as src:
-        band = src.read(1, masked=True)
-        grid = GeoGrid.from_affine(src.transform, src.height, src.width)
-    unknown = np.ma.getmaskarray(band) | ~np.isfinite(band.filled(0))
-    elev = np.where(unknown, np.float32(0), band.filled(0)).astype(np.float32)
-    return elev, unknown, grid

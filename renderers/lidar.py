@@ -2,7 +2,8 @@
 
 Implements the paper's lidar (Howard & Seraji 2004, section II-B; docs/method.md section 3
 and Table II of section 6: 0.5 m - 1.5 km range, 1 mrad beams, 128 x 128 image) as a
-ray-cast model on the Mitsuba terrain scene (casting in :mod:`landsight.renderers.rays`).
+ray-cast model on the Mitsuba terrain scene (the shared model:
+:mod:`landsight.renderers.beam_sensor`; casting: :mod:`landsight.renderers.ray_trace`).
 
 Modelling choices of this project (defaults, not the paper's values, all configurable):
 
@@ -22,83 +23,62 @@ Modelling choices of this project (defaults, not the paper's values, all configu
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from landsight.core.errors import InputError, require_range
-from landsight.renderers.rays import check_beam_model, check_seed, model_tangents, subray_pattern
+from landsight.core.errors import require_range
+from landsight.renderers.beam_pattern import subray_pattern
+from landsight.renderers.beam_sensor import BeamSensorModel
 from landsight.renderers.scan import RangeScan, scan_frame
 from landsight.scenes.pose import Mount, Pose
 
-#: Lidar return modes: nearest, farthest, strongest sub-ray, power-weighted footprint mean.
-RETURN_MODES = ("first", "last", "strongest", "mean")
+#: Lidar range modes: nearest, farthest, strongest sub-ray, power-weighted footprint mean.
+RANGE_MODES = ("first", "last", "strongest", "mean")
 
 
-@dataclass(frozen=True)
-class LidarModel:
+@dataclass(frozen=True, kw_only=True)
+class LidarModel(BeamSensorModel):
     """Lidar settings (defaults: docs/method.md Table II where it has a value, else this
     project's choice - see the module docstring).
 
     Parameters
     ----------
-    rows, cols : int
-        Flash-array beams, default 128 x 128.
-    fov_x_deg, fov_y_deg : float or None
-        Full field of view across columns / rows (deg); None: ``cols * divergence``.
     divergence_mrad : float
-        Full ``1/e^2`` beam divergence (mrad), > 0; default 1.
-    subrays : int
-        Sub-rays per beam, default 16.
-    return_mode : str
-        One of :data:`RETURN_MODES`, default ``"first"``.
-    noise_m, noise_range_frac : float
-        Range noise sigma ``noise_m + noise_range_frac * R`` (m); default 0.05 m, 0.
-    range_resolution_m : float
-        Range quantisation step (m), 0 = off; default 0.01.
-    min_range_m, max_range_m : float
-        Range window (m); default 0.5 - 1500.
-    max_incidence_deg : float
-        Grazing-incidence dropout limit (deg), default 80.
-    jitter_deg : float
-        Per-frame attitude noise sigma on roll, pitch and yaw (deg), default 0.
+        Full ``1/e^2`` beam divergence (mrad), > 0; default 1. Also the beam width of the
+        default field of view (``cols * divergence``).
+    range_mode : str
+        One of :data:`RANGE_MODES`, default ``"first"``.
+    rows, cols, fov_x_deg, fov_y_deg, subrays, noise_m, noise_range_frac,
+    range_resolution_m, min_range_m, max_range_m, max_incidence_deg, jitter_deg
+        As :class:`landsight.renderers.beam_sensor.BeamSensorModel`; defaults 128 x 128
+        beams, 16 sub-rays, 0.05 m noise, 1 cm resolution, a 0.5 - 1500 m window and an
+        80 deg grazing limit.
     """
 
+    SENSOR = "lidar"
+    RANGE_MODES = RANGE_MODES
+
+    # the lidar's defaults of the shared fields (meaning, ranges, checks: BeamSensorModel)
     rows: int = 128
     cols: int = 128
-    fov_x_deg: float | None = None
-    fov_y_deg: float | None = None
-    divergence_mrad: float = 1.0
     subrays: int = 16
-    return_mode: str = "first"
+    range_mode: str = "first"
     noise_m: float = 0.05
-    noise_range_frac: float = 0.0
     range_resolution_m: float = 0.01
     min_range_m: float = 0.5
     max_range_m: float = 1500.0
     max_incidence_deg: float = 80.0
-    jitter_deg: float = 0.0
+    divergence_mrad: float = 1.0
 
     def __post_init__(self) -> None:
         require_range("divergence_mrad", self.divergence_mrad, 0.0, 500.0, low_inclusive=False)
-        if self.return_mode not in RETURN_MODES:
-            raise InputError("return_mode", f"must be one of {', '.join(RETURN_MODES)}, "
-                                            f"got {self.return_mode!r}")
-        check_beam_model(self)
+        super().__post_init__()
 
     @property
-    def field_of_view_deg(self) -> tuple[float, float]:
-        """Resolved ``(fov_x_deg, fov_y_deg)``."""
-        div_deg = float(np.degrees(self.divergence_mrad * 1e-3))
-        fx = self.fov_x_deg if self.fov_x_deg is not None else self.cols * div_deg
-        fy = self.fov_y_deg if self.fov_y_deg is not None else self.rows * div_deg
-        return float(fx), float(fy)
-
-    def to_dict(self) -> dict:
-        """Settings with the field of view resolved."""
-        d = asdict(self)
-        d["fov_x_deg"], d["fov_y_deg"] = self.field_of_view_deg
-        return d
+    def beam_width_deg(self) -> float:
+        """The divergence in degrees."""
+        return float(np.degrees(self.divergence_mrad * 1e-3))
 
     def subrays_pattern(self) -> tuple[np.ndarray, np.ndarray]:
         """Sub-ray tangent offsets ``(K, 2)`` and Gaussian weights ``(K,)`` of one beam."""
@@ -133,13 +113,5 @@ def scan_lidar(ts, pose: Pose, model: LidarModel | None = None, *, seed: int = 0
     RangeScan
         All invalid, with a :class:`RuntimeWarning`, when no beam returns.
     """
-    model = model or LidarModel()
-    tr, tu, settings = model_tangents(model, beam_tangents)
-    offsets, weights = model.subrays_pattern()
-    return scan_frame(ts, pose, sensor="lidar", model=settings, tan_right=tr, tan_up=tu,
-                      offsets=offsets, weights=weights, reduction=model.return_mode,
-                      threshold_rel=1.0, noise_m=model.noise_m,
-                      noise_range_frac=model.noise_range_frac,
-                      resolution_m=model.range_resolution_m, min_range_m=model.min_range_m,
-                      max_range_m=model.max_range_m, max_incidence_deg=model.max_incidence_deg,
-                      jitter_deg=model.jitter_deg, seed=check_seed(seed), mount=mount)
+    return scan_frame(ts, pose, model or LidarModel(), seed=seed, mount=mount,
+                      beam_tangents=beam_tangents)

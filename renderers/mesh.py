@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from landsight.renderers.albedo import ALBEDO_ATTRIBUTE
 from landsight.scenes.terrain import Terrain
 
 
@@ -98,10 +99,9 @@ def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
     name : str
     vertex_albedo : ndarray, shape (rows, cols), optional
         Per-cell albedo in [0, 1], attached as the RGB vertex attribute
-        :data:`landsight.renderers.reflectance.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
+        :data:`landsight.renderers.albedo.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
     """
     from landsight.renderers.backend import mitsuba
-    from landsight.renderers.reflectance import ALBEDO_ATTRIBUTE
 
     mi = mitsuba()
     verts, faces = mesh_arrays(terrain, frame)

@@ -159,12 +159,3 @@ def noisy_dn(signal_dn: np.ndarray, sensor: SensorModel, noise: NoiseModel | Non
     n = electrons(signal_dn, sensor, noise, seed)
     return digitize(n / noise.conversion_gain_e_per_dn + sensor.offset_dn, sensor)
 
-
-def photon_transfer_variance_dn(signal_dn, noise: NoiseModel, quantisation: bool = True):
-    """Temporal variance (DN^2) predicted by the photon-transfer curve for a signal in DN.
-
-    ``S / K + (read_noise_e / K)^2`` plus ``1/12`` for the ADC when ``quantisation``.
-    """
-    k = noise.conversion_gain_e_per_dn
-    return (np.asarray(signal_dn, np.float64) / k + (noise.read_noise_e / k) ** 2
-            + (1.0 / 12.0 if quantisation else 0.0))

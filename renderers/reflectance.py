@@ -3,13 +3,9 @@
 :class:`landsight.scenes.surface.Surface` names its model (``reflectance``); this module maps the
 name to a factory that returns the Mitsuba BSDF description. ``"lambert"`` is
 Mitsuba's ``diffuse``; the regolith models (``"lommel-seeliger"``, ``"lunar-lambert"``,
-``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`landsight.renderers.regolith`, registered
-at import through :func:`register_reflectance` like any further model would be.
-
-An albedo map (``Surface.albedo_map``, one value per terrain cell) is carried on the
-mesh as the per-vertex attribute :data:`ALBEDO_ATTRIBUTE` (one vertex per cell
-centre, see :mod:`landsight.renderers.mesh`) and read by a ``mesh_attribute`` texture, so the
-albedo is interpolated barycentrically between cell centres.
+``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`landsight.renderers.regolith`, in the
+registry from the start; :func:`register_reflectance` adds any further model. Every model
+takes its albedo texture from :mod:`landsight.renderers.albedo`.
 """
 
 from __future__ import annotations
@@ -17,27 +13,25 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from landsight.core.errors import InputError
+from landsight.renderers.albedo import albedo_texture
+from landsight.renderers.regolith import hapke_bsdf, lommel_seeliger_bsdf, lunar_lambert_bsdf
 from landsight.scenes.surface import Surface
-
-#: Name of the per-vertex RGB albedo attribute on the terrain mesh.
-ALBEDO_ATTRIBUTE = "vertex_albedo"
 
 #: A factory turns a Surface into a Mitsuba BSDF dictionary (for ``mi.load_dict``).
 BsdfFactory = Callable[[Surface], dict]
-
-_REGISTRY: dict[str, BsdfFactory] = {}
-
-
-def albedo_texture(surface: Surface) -> dict:
-    """The albedo as a Mitsuba texture: the mesh attribute if a map is given, else a constant."""
-    if surface.albedo_map is not None:
-        return {"type": "mesh_attribute", "name": ALBEDO_ATTRIBUTE}
-    return {"type": "rgb", "value": float(surface.albedo)}
 
 
 def lambert_bsdf(surface: Surface) -> dict:
     """Lambertian reflector: BRDF ``albedo / pi`` (Mitsuba ``diffuse``)."""
     return {"type": "diffuse", "reflectance": albedo_texture(surface)}
+
+
+_REGISTRY: dict[str, BsdfFactory] = {
+    "lambert": lambert_bsdf,
+    "lommel-seeliger": lommel_seeliger_bsdf,
+    "lunar-lambert": lunar_lambert_bsdf,
+    "hapke": hapke_bsdf,
+}
 
 
 def register_reflectance(name: str, factory: BsdfFactory) -> None:
@@ -63,11 +57,3 @@ def bsdf_dict(surface: Surface) -> dict:
         raise InputError("reflectance", f"model {surface.reflectance!r} is not available; "
                                         f"available: {', '.join(available_reflectances())}")
     return factory(surface)
-
-
-register_reflectance("lambert", lambert_bsdf)
-
-# the regolith models (imported last: renderers.regolith uses this module's helpers)
-from landsight.renderers import regolith as _regolith  # noqa: E402
-
-_regolith.register_all()

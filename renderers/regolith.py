@@ -4,7 +4,8 @@ The camera of Howard & Seraji (2004, section II-C) reads terrain roughness from 
 intensity, so how the ground scatters light at low sun sets what the camera T-hazard
 map sees. Lambert (Mitsuba ``diffuse``) is the skeleton's default; this module adds the
 three planetary photometric models, registered by name in :mod:`landsight.renderers.reflectance`
-(``Surface.reflectance`` = ``"lommel-seeliger"``, ``"lunar-lambert"``, ``"hapke"``).
+(``Surface.reflectance`` = ``"lommel-seeliger"``, ``"lunar-lambert"``, ``"hapke"``); their
+albedo texture is :func:`landsight.renderers.albedo.albedo_texture`.
 
 Notation: ``mu0 = cos i`` (i: incidence, angle normal - direction to the sun),
 ``mu = cos e`` (e: emission, angle normal - direction to the viewer), ``g`` the phase
@@ -63,6 +64,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.renderers.albedo import albedo_texture
+from landsight.renderers.backend import current_variant, mitsuba
 from landsight.scenes.surface import Surface
 
 #: Probability of drawing a uniform-hemisphere direction in the sampling mixture.
@@ -465,8 +468,6 @@ def ensure_registered() -> str:
     """Register the regolith plugins for the current Mitsuba variant (idempotent)."""
     import drjit as dr
 
-    from landsight.renderers.backend import current_variant, mitsuba
-
     mi = mitsuba()
     variant = current_variant()
     cls = None
@@ -479,8 +480,6 @@ def ensure_registered() -> str:
 
 
 def _common(surface: Surface, model: str) -> dict:
-    from landsight.renderers.reflectance import albedo_texture
-
     ensure_registered()
     return {"type": PLUGIN_NAMES[model], "model": model, "albedo": albedo_texture(surface)}
 
@@ -505,11 +504,3 @@ def hapke_bsdf(surface: Surface) -> dict:
             "xi": float(p.xi), "theta_bar_deg": float(p.theta_bar_deg), "B0": float(p.B0),
             "h": float(p.h)}
 
-
-def register_all() -> None:
-    """Put the three models into the registry of :mod:`landsight.renderers.reflectance`."""
-    from landsight.renderers.reflectance import register_reflectance
-
-    register_reflectance("lommel-seeliger", lommel_seeliger_bsdf)
-    register_reflectance("lunar-lambert", lunar_lambert_bsdf)
-    register_reflectance("hapke", hapke_bsdf)

@@ -26,7 +26,8 @@ at planetary coordinates; :class:`RangeScan` snaps its points to that representa
 so the file round trip is bit-exact.
 
 :func:`scan_frame` is the shared frame driver of the lidar and radar models (pose with
-mount and jitter, :func:`landsight.renderers.rays.cast_beams`, range measurement, product).
+mount and jitter, :func:`landsight.renderers.ray_trace.measure_beams`: casting and range
+measurement, product).
 """
 
 from __future__ import annotations
@@ -41,8 +42,11 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from landsight.renderers.rays import flash_tangents
-from landsight.scenes.pose import Pose
+from landsight.renderers.backend import current_variant
+from landsight.renderers.beam_pattern import flash_tangents
+from landsight.renderers.beam_sensor import BeamSensorModel, check_seed
+from landsight.renderers.ray_trace import measure_beams
+from landsight.scenes.pose import Attitude, Mount, Pose
 
 CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
 
@@ -233,50 +237,61 @@ def _pattern_tangents(record: dict) -> tuple[np.ndarray, np.ndarray]:
             np.asarray(record["tan_up"], dtype=np.float64))
 
 
-def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarray,
-               tan_up: np.ndarray, offsets: np.ndarray, weights: np.ndarray, reduction: str,
-               threshold_rel: float, noise_m: float, noise_range_frac: float,
-               resolution_m: float, min_range_m: float, max_range_m: float,
-               max_incidence_deg: float, jitter_deg: float, seed: int,
-               mount=None, metadata: dict | None = None) -> RangeScan:
+def jittered_pose(pose: Pose, sigma_deg: float, rng: np.random.Generator) -> Pose:
+    """The pose with seeded Gaussian attitude noise (per frame) on roll, pitch and yaw.
+
+    ``sigma_deg == 0`` returns ``pose`` unchanged and draws nothing from ``rng``.
+    """
+    if sigma_deg == 0:
+        return pose
+    dr_, dp, dy = rng.normal(0.0, sigma_deg, 3)
+    a = pose.attitude
+    return Pose(pose.x_m, pose.y_m, pose.z_m,
+                Attitude(a.roll_deg + float(dr_), a.pitch_deg + float(dp), a.yaw_deg + float(dy)))
+
+
+def scan_frame(ts, pose: Pose, model: BeamSensorModel, *, seed: int, mount: Mount | None = None,
+               beam_tangents: tuple[np.ndarray, np.ndarray] | None = None,
+               metadata: dict | None = None) -> RangeScan:
     """Take one frame: pose (mount, jitter), beam casting, range measurement, product.
 
     The shared driver of :func:`landsight.renderers.lidar.scan_lidar` and
-    :func:`landsight.renderers.radar.scan_radar`; its parameters are theirs, already checked.
-    ``pose`` is the spacecraft pose when ``mount`` is given, else the sensor pose.
+    :func:`landsight.renderers.radar.scan_radar`, whose parameters it takes (``model`` is
+    their sensor model, ``metadata`` extends the product's). ``pose`` is the spacecraft
+    pose when ``mount`` is given, else the sensor pose.
     Random draws, in this order from ``numpy.random.default_rng(seed)``: three attitude
     jitter normals (only when ``jitter_deg > 0``), then the range noise
-    (:func:`landsight.renderers.rays.measure_beams`: one integer seeding per-beam PCG32 streams in
-    JIT variants, one normal per beam in scalar variants).
+    (:func:`landsight.renderers.ray_trace.measure_beams`: one integer seeding per-beam PCG32
+    streams in JIT variants, one normal per beam in scalar variants).
     When no beam returns, a :class:`RuntimeWarning` says so and the scan is all invalid.
     """
     import warnings
 
-    from landsight.renderers.backend import current_variant
-    from landsight.renderers.rays import jittered_pose, measure_beams
-
+    seed = check_seed(seed)
+    tan_right, tan_up, settings = model.beam_grid(beam_tangents)
+    offsets, weights = model.subrays_pattern()
     rng = np.random.default_rng(seed)
     sensor_pose = mount.sensor_pose(pose) if mount is not None else pose
-    actual = jittered_pose(sensor_pose, jitter_deg, rng)
+    actual = jittered_pose(sensor_pose, model.jitter_deg, rng)
     shape = np.shape(tan_right)
     beams = measure_beams(ts, actual, tan_right, tan_up, offsets, weights,
-                          min_range_m=min_range_m, max_range_m=max_range_m,
-                          max_incidence_deg=max_incidence_deg, reduction=reduction,
-                          threshold_rel=threshold_rel, noise_m=noise_m,
-                          noise_range_frac=noise_range_frac, resolution_m=resolution_m,
-                          rng=rng)
+                          min_range_m=model.min_range_m, max_range_m=model.max_range_m,
+                          max_incidence_deg=model.max_incidence_deg,
+                          range_mode=model.range_mode, threshold_rel=model.threshold_rel,
+                          noise_m=model.noise_m, noise_range_frac=model.noise_range_frac,
+                          resolution_m=model.range_resolution_m, rng=rng)
     valid = beams.valid
     # world points: the scene-frame float32 points (0 where not valid) plus the frame
     # offset, which is the product's own representation (points_offset_m + float32)
     offset = tuple(float(v) for v in ts.frame.offset)
     px, py, pz = (offset[i] + beams.points_scene_m[:, i].astype(np.float64) for i in range(3))
     if not valid.any():
-        warnings.warn(f"landsight {sensor}: no beam returned (altitude outside the "
-                      f"{min_range_m:g}-{max_range_m:g} m range window, or the attitude sees "
-                      "no ground); the scan and its elevation map are all UNKNOWN",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(f"landsight {model.SENSOR}: no beam returned (altitude outside the "
+                      f"{model.min_range_m:g}-{model.max_range_m:g} m range window, or the "
+                      "attitude sees no ground); the scan and its elevation map are all "
+                      "UNKNOWN", RuntimeWarning, stacklevel=3)
     meta = {"nominal_pose": sensor_pose.to_dict(), "variant": current_variant(),
-            "versions": dict(_versions()), "reduction": reduction}
+            "versions": dict(_versions())}
     if mount is not None:
         from dataclasses import asdict
 
@@ -289,8 +304,8 @@ def scan_frame(ts, pose: Pose, *, sensor: str, model: dict, tan_right: np.ndarra
         x_m=px.reshape(shape), y_m=py.reshape(shape), z_m=pz.reshape(shape),
         intensity=beams.power.reshape(shape),
         tan_right=np.asarray(tan_right, dtype=np.float64),
-        tan_up=np.asarray(tan_up, dtype=np.float64), pose=actual, sensor=sensor, model=model,
-        seed=int(seed), points_offset_m=offset, metadata=meta)
+        tan_up=np.asarray(tan_up, dtype=np.float64), pose=actual, sensor=model.SENSOR,
+        model=settings, seed=seed, points_offset_m=offset, metadata=meta)
 
 
 @lru_cache(maxsize=1)

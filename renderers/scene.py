@@ -25,18 +25,11 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.renderers.backend import is_jit_variant, mitsuba
 from landsight.renderers.mesh import MeshFrame, terrain_mesh
-from landsight.renderers.reflectance import bsdf_dict as reflectance_bsdf_dict
+from landsight.renderers.reflectance import bsdf_dict
+from landsight.renderers.sun_disc import disc_directions, emitter_dicts
 from landsight.scenes.sun import Sun
 from landsight.scenes.surface import Surface
 from landsight.scenes.terrain import Terrain
-
-
-def bsdf_dict(surface: Surface) -> dict:
-    """The Mitsuba BSDF description for a :class:`Surface` (chosen by name).
-
-    Kept for callers of the first skeleton; see :func:`landsight.renderers.reflectance.bsdf_dict`.
-    """
-    return reflectance_bsdf_dict(surface)
 
 
 def sun_emitter_dict(sun: Sun) -> dict:
@@ -85,8 +78,6 @@ class TerrainScene:
         mi = mitsuba()
         params = mi.traverse(self.scene)
         if sun.disc:
-            from landsight.renderers.sun_disc import disc_directions
-
             keys = sorted(k for k in params.keys()
                           if k.startswith("sun_") and k.endswith("to_world"))
             dirs = disc_directions(sun, len(keys))
@@ -235,15 +226,13 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
     frame = frame or MeshFrame.for_terrain(terrain)
     if surface.albedo_map is not None:
         terrain.grid.check_array(surface.albedo_map, "albedo_map")
-    bsdf = mi.load_dict(reflectance_bsdf_dict(surface))
+    bsdf = mi.load_dict(bsdf_dict(surface))
     mesh = terrain_mesh(terrain, frame, bsdf=bsdf, vertex_albedo=surface.albedo_map)
     desc = {"type": "scene", "terrain": mesh}
     if robust:
         desc["embree_use_robust_intersections"] = True
     if sun is not None:
         if sun.disc:
-            from landsight.renderers.sun_disc import emitter_dicts
-
             desc.update(emitter_dicts(sun))
         else:
             desc["sun"] = sun_emitter_dict(sun)

@@ -1,4 +1,4 @@
-"""The sun as a disc: penumbrae in the rendered image and the shadow fraction as truth.
+"""The sun as a disc: its directions and emitters, for penumbrae in the rendered image.
 
 Howard & Seraji (2004) name shadows misread as rocks as the camera's weakness; the
 edge of a real shadow is a penumbra, because the sun is a disc of angular diameter
@@ -22,22 +22,10 @@ benchmark measures it), a fully lit or fully shadowed pixel is exactly as noise-
 before, and the penumbra is resolved in steps of ``1 / N`` (1.6 % at N = 64, below the
 noise of a 16-spp frame). Limb darkening is neglected (a uniform disc, project choice).
 
-Ground truth. The ``shadow_fraction`` of a hit point is the share of the solar disc
-visible from it (1: fully lit, 0: umbra), measured as the share of equal-solid-angle
-disc directions that it sees (a direction below the local surface plane counts as
-hidden). Tracing ``N`` rays per pixel would cost ``N`` times the shadow mask, so the
-disc is first probed with :data:`PROBE_COUNT` directions: the centre, an inner ring of 8
-at 0.55 of the radius and the 8 vertices of the octagon circumscribed about the disc
-(just outside it). A straight occluding edge (a horizon, a rock's or a scarp's rim, at
-the scale of the disc) that crosses the disc always separates two vertices of a
-circumscribed polygon, so such an edge is never missed; where all probes agree the
-fraction is 0 or 1, elsewhere :data:`TRUTH_DISC_SAMPLES` disc directions (the same
-sunflower pattern, finer than the render's) are traced. Cell centres never reach the
-rim: behind a straight edge the measured penumbra is about 1 % narrower than the
-geometric one with 1024 directions, and 2-3 % with the render's 64 (measured in the
-tests' step geometry). An occluder that hides part of the disc while missing every
-probe - one smaller than about a third of the disc, i.e. a 0.5 m rock seen from more
-than about 250 m on Mars - is missed: a documented limit of the probing.
+Ground truth. The ``shadow_fraction`` channel, the share of the disc each hit point sees,
+is traced by :func:`landsight.renderers.truth_trace.visible_fraction`: it probes the disc
+with the :data:`PROBE_COUNT` directions of :func:`probe_directions` and traces the
+:func:`disc_directions` only where the probes disagree.
 """
 
 from __future__ import annotations
@@ -45,18 +33,16 @@ from __future__ import annotations
 import numpy as np
 
 from landsight.core.errors import InputError
+from landsight.renderers.backend import mitsuba
+from landsight.renderers.beam_pattern import GOLDEN_ANGLE
 from landsight.scenes.sun import Sun
 
 #: Directional emitters that represent the disc in the render, project default.
 DISC_SAMPLES = 64
-#: Disc directions of the shadow-fraction truth where the probes disagree (finer than the
-#: render: only penumbra pixels pay for them), project default.
-TRUTH_DISC_SAMPLES = 1024
 #: Probe rings as (radius / disc radius, count, phase): 8 inside, and the 8 vertices of
 #: the octagon circumscribed about the disc (radius 1 / cos(pi / 8)); plus the centre.
 PROBE_RINGS = ((0.55, 8, np.pi / 8), (1.0 / np.cos(np.pi / 8), 8, 0.0))
 PROBE_COUNT = 1 + sum(n for _, n, _ in PROBE_RINGS)
-_GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
 
 
 def _basis(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -87,7 +73,7 @@ def disc_directions(sun: Sun, n: int = DISC_SAMPLES) -> np.ndarray:
     radius = np.radians(0.5 * sun.angular_diameter_deg)
     k = np.arange(int(n)) + 0.5
     cos_rho = 1.0 - (1.0 - np.cos(radius)) * k / n
-    return _cone(sun.direction, cos_rho, k * _GOLDEN_ANGLE)
+    return _cone(sun.direction, cos_rho, k * GOLDEN_ANGLE)
 
 
 def probe_directions(sun: Sun) -> np.ndarray:
@@ -102,8 +88,6 @@ def probe_directions(sun: Sun) -> np.ndarray:
 
 def emitter_dicts(sun: Sun, n: int = DISC_SAMPLES) -> dict[str, dict]:
     """The disc's directional emitters for ``mi.load_dict``, keyed ``sun_000`` ..."""
-    from landsight.renderers.backend import mitsuba
-
     mi = mitsuba()
     out = {}
     for k, d in enumerate(disc_directions(sun, n)):
@@ -112,112 +96,3 @@ def emitter_dicts(sun: Sun, n: int = DISC_SAMPLES) -> dict[str, dict]:
             "irradiance": {"type": "rgb", "value": float(sun.irradiance_w_m2) / n},
             "sampling_weight": 1.0 / n}
     return out
-
-
-def visible_counts(tscene, origins_scene: np.ndarray, normals: np.ndarray,
-                   directions: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """How many of ``directions`` each point sees (above its surface and unoccluded).
-
-    Parameters
-    ----------
-    tscene : TerrainScene
-    origins_scene : ndarray, shape (N, 3)
-        Points in the scene frame, already offset off the surface.
-    normals : ndarray, shape (N, 3)
-        Surface normals facing the viewer.
-    directions : ndarray, shape (K, 3)
-        Unit vectors toward the sun disc.
-    active : ndarray of bool, shape (N,)
-        Points to trace (others count 0).
-
-    Returns
-    -------
-    ndarray of int32, shape (N,)
-    """
-    from landsight.renderers.backend import is_jit_variant, mitsuba
-
-    mi = mitsuba()
-    n_pts = origins_scene.shape[0]
-    if n_pts == 0:
-        return np.zeros(0, np.int32)
-    dirs = np.asarray(directions, np.float64)
-    above = (np.asarray(normals, np.float64) @ dirs.T) > 0  # (N, K)
-    if not is_jit_variant():
-        counts = np.zeros(n_pts, np.int32)
-        world = tscene.frame.to_world(origins_scene)
-        for k in range(dirs.shape[0]):
-            idx = np.flatnonzero(active & above[:, k])
-            if idx.size:
-                occ = tscene.ray_test(world[idx], np.broadcast_to(dirs[k], (idx.size, 3)))
-                counts[idx] += (~occ).astype(np.int32)
-        return counts
-    import drjit as dr
-
-    o32 = np.ascontiguousarray(origins_scene.T, np.float32)
-    n32 = np.ascontiguousarray(np.asarray(normals).T, np.float32)
-    d32 = np.ascontiguousarray(dirs.T, np.float32)
-    o = mi.Point3f(*(mi.Float(o32[i]) for i in range(3)))
-    nrm = mi.Vector3f(*(mi.Float(n32[i]) for i in range(3)))
-    dvec = mi.Vector3f(*(mi.Float(d32[i]) for i in range(3)))
-    act = mi.Bool(np.asarray(active, bool))
-    scene = tscene.scene
-    n_dirs = dirs.shape[0]
-
-    def cond(k, count):
-        return k < n_dirs
-
-    def body(k, count):
-        d = dr.gather(mi.Vector3f, dvec, k)
-        up = act & (dr.dot(nrm, d) > 0)
-        occ = scene.ray_test(mi.Ray3f(o, d), up)
-        count += dr.select(up & ~occ, 1, 0)
-        return k + 1, count
-
-    _, count = dr.while_loop((mi.UInt32(0), dr.zeros(mi.Int32, n_pts)), cond, body)
-    return np.array(count, dtype=np.int32)
-
-
-def visible_fraction(tscene, points_scene: np.ndarray, normals: np.ndarray,
-                     hit: np.ndarray, n: int = TRUTH_DISC_SAMPLES) -> np.ndarray:
-    """Share of the solar disc visible from each hit point: 1 fully lit, 0 in the umbra.
-
-    This is the frame's ``shadow_fraction`` channel (the issue's definition: the share of
-    the disc visible from the hit point); NaN where there is no hit point.
-
-    Parameters
-    ----------
-    tscene : TerrainScene
-        Built with a sun.
-    points_scene : ndarray, shape (N, 3)
-        Hit points, scene frame (float32 is fine).
-    normals : ndarray, shape (N, 3)
-        Unit normals facing the viewer.
-    hit : ndarray of bool, shape (N,)
-        Points that exist.
-    n : int
-        Disc directions traced where the probes disagree (default
-        :data:`TRUTH_DISC_SAMPLES`).
-
-    Returns
-    -------
-    ndarray, shape (N,), float32
-    """
-    from landsight.renderers.camera import shadow_offset_m
-
-    if tscene.sun is None:
-        raise InputError("sun", "the scene has no sun")
-    p = np.nan_to_num(np.asarray(points_scene, np.float64))
-    nrm = np.nan_to_num(np.asarray(normals, np.float64))
-    hit = np.asarray(hit, bool)
-    o = p + nrm * shadow_offset_m(p)[:, None]
-    probes = probe_directions(tscene.sun)
-    seen = visible_counts(tscene, o, nrm, probes, hit)
-    frac = np.where(seen == probes.shape[0], 1.0, 0.0)
-    mixed = np.flatnonzero(hit & (seen > 0) & (seen < probes.shape[0]))
-    if mixed.size:
-        disc = disc_directions(tscene.sun, n)
-        seen_disc = visible_counts(tscene, o[mixed], nrm[mixed], disc,
-                                   np.ones(mixed.size, bool))
-        frac[mixed] = seen_disc / float(n)
-    frac[~hit] = np.nan
-    return frac.astype(np.float32)

@@ -109,13 +109,14 @@ def mean_range(frame: pd.DataFrame, by: Sequence[str], value: str = "value") -> 
 def add_wilson(frame: pd.DataFrame, successes: str, trials: str) -> pd.DataFrame:
     """``frame`` with ``wilson95_lo`` and ``wilson95_hi``: the 95 % Wilson score interval
     of ``successes`` out of ``trials`` per row (NaN where there is no trial)."""
-    ci = [wilson_interval(int(k), int(n))
-          for k, n in zip(frame[successes], frame[trials], strict=True)]
-    lo, hi = zip(*ci, strict=True) if ci else ((), ())
-    return frame.assign(wilson95_lo=np.array(lo, dtype=float), wilson95_hi=np.array(hi, dtype=float))
+    ci = np.array([wilson_interval(int(k), int(n))
+                   for k, n in zip(frame[successes], frame[trials], strict=True)],
+                  dtype=float).reshape(-1, 2)
+    return frame.assign(wilson95_lo=ci[:, 0], wilson95_hi=ci[:, 1])
 
 
-def ordered(frame: pd.DataFrame, orders: dict) -> pd.DataFrame:
+def ordered(frame: pd.DataFrame, orders: dict, descending: Sequence[str] = ()
+            ) -> pd.DataFrame:
     """Rows of ``frame`` sorted by the columns of ``orders`` in turn (stable).
 
     Parameters
@@ -125,12 +126,14 @@ def ordered(frame: pd.DataFrame, orders: dict) -> pd.DataFrame:
     orders : dict of str to sequence or None
         Per column, the order of its values (rows with a value not listed are dropped),
         or None to sort by the values themselves.
+    descending : sequence of str
+        Numeric columns of ``orders`` (with None) sorted from the largest value down.
     """
     keep = np.ones(len(frame), bool)
     keys = {}
     for i, (col, seq) in enumerate(orders.items()):
         if seq is None:
-            keys[f"_o{i}"] = frame[col]
+            keys[f"_o{i}"] = -frame[col] if col in descending else frame[col]
         else:
             rank = frame[col].map({v: r for r, v in enumerate(seq)})
             keep &= rank.notna().to_numpy()

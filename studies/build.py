@@ -12,8 +12,9 @@ Every function here is pure: no Mitsuba variant is set and nothing touches the d
 
 from __future__ import annotations
 
-from landsight.renderers.camera import CameraModel, RenderSettings
+from landsight.renderers.camera import RenderSettings
 from landsight.renderers.exposure import ExposureControl
+from landsight.renderers.intrinsics import CameraModel
 from landsight.renderers.noise import NoiseModel
 from landsight.renderers.optics import JitterModel, Optics
 from landsight.renderers.sensor_model import SensorModel

@@ -95,12 +95,13 @@ def case_data(case: CameraCase, lander: LanderSpec) -> CameraData:
     from landsight.hazard.image_roughness import intensity_std
     from landsight.hazard.thazard import default_intensity_scale
     from landsight.hazard.truth import ground_truth
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import RenderSettings, render_frame
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
     from landsight.scenes.procedural import generate
     from landsight.scenes.sun import Sun
-    from landsight.studies.pipeline import _odd
+    from landsight.studies.sensing import _odd
 
     terrain = generate(case.kind, seed=case.seed, size_cells=384, cell_size_m=0.5)
     truth = ground_truth(terrain, lander)

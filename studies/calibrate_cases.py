@@ -113,7 +113,7 @@ def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> C
     from landsight.renderers.lidar import LidarModel, scan_lidar
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
-    from landsight.studies.pipeline import CELLS_PER_BEAM_SPACING
+    from landsight.studies.sensing import CELLS_PER_BEAM_SPACING
 
     terrain = _terrain(case)
     truth = ground_truth(terrain, lander)

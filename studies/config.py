@@ -18,10 +18,19 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AliasChoices,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from landsight.core.errors import InputError
-from landsight.renderers.camera import MAX_DEPTH_RANGE, RESOLUTION_PX_RANGE, SPP_RANGE
+from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
+from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
 from landsight.scenes.surface import REFLECTANCE_MODELS
 from landsight.studies.provenance import config_hash
@@ -189,7 +198,7 @@ class CameraConfig(_Strict):
 
     @model_validator(mode="after")
     def _intrinsics(self) -> CameraConfig:
-        from landsight.renderers.camera import DEFAULT_IFOV_MRAD, CameraModel
+        from landsight.renderers.intrinsics import DEFAULT_IFOV_MRAD, CameraModel
 
         if self.fov_deg is not None and self.ifov_mrad is not None:
             raise InputError("fov_deg", "give fov_deg or ifov_mrad, not both")
@@ -214,7 +223,9 @@ class LidarConfig(_Strict):
     divergence_mrad: Annotated[float, Field(gt=0, le=100)] = 1.0
     subrays: Annotated[int, Field(ge=1, le=1024)] = 16
     noise_m: Annotated[float, Field(ge=0, le=10)] = 0.05
-    return_mode: Literal["first", "last", "strongest", "mean"] = "first"
+    #: ``return_mode`` is its former name, still accepted
+    range_mode: Literal["first", "last", "strongest", "mean"] = Field(
+        "first", validation_alias=AliasChoices("range_mode", "return_mode"))
     cell_size_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     #: Roughness beyond what the range noise explains (hazard.noise_roughness); false:

@@ -27,11 +27,7 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.scenes.grid import GeoGrid
-
-#: Colour of UNKNOWN cells (the same as :data:`landsight.studies.plots.UNKNOWN_COLOR`).
-UNKNOWN_COLOR = (120 / 255, 40 / 255, 40 / 255)
-SITE_COLOR = "#D55E00"
-TARGET_COLOR = "#56B4E9"
+from landsight.studies.figures.style import SITE_COLOR, TARGET_COLOR, UNKNOWN_COLOR
 
 
 @dataclass(frozen=True)

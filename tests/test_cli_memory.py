@@ -12,6 +12,7 @@ from landsight.core import exr
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
+from landsight.studies.mapfiles import write_hazard_map
 
 
 @pytest.fixture
@@ -40,8 +41,8 @@ def test_too_big_for_memory(tmp_path, capsys, small_machine, argv, option):
 
 def test_select_footprint_and_fuse_cell_size(tmp_path, capsys, small_machine):
     grid = GeoGrid(0.0, 8.0, 1.0, 8, 8)
-    HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), grid, "lidar").write(
-        tmp_path / "lidar.hazard.exr")
+    write_hazard_map(tmp_path / "lidar.hazard.exr",
+                     HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), grid, "lidar"))
     h = tmp_path / "lidar.hazard.exr"
     assert main(["select", "--hazard", str(h), "--target-x", "4", "--target-y", "4",
                  "--footprint", "1e6"]) == 2

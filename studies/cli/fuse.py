@@ -111,8 +111,8 @@ def run(args) -> int:
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.pipeline import fuse_sensors
     from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
-    from landsight.hazard.maps import HazardMap
     from landsight.scenes.pose import Pose
+    from landsight.studies.mapfiles import read_hazard_map, write_fused_map, write_fused_png
 
     altitude = (None if args.altitude is None else
                 require_range("--altitude", args.altitude, 0.0, None, low_inclusive=False))
@@ -137,7 +137,7 @@ def run(args) -> int:
     elevations = []
     image_grounds = []
     for f in files:
-        hm = HazardMap.read(f)
+        hm = read_hazard_map(f)
         meta = hm.metadata
         if any(s.name == hm.sensor for s in sensors):
             raise InputError(str(f), f"a second map of sensor {hm.sensor!r}")
@@ -184,8 +184,8 @@ def run(args) -> int:
     fm = fuse_sensors(sensors, form=args.form, placement=args.placement, methods=args.resample,
                       cell_size_m=cell, ground_z_m=ground)
     out.mkdir(parents=True, exist_ok=True)
-    exr = fm.write(out / "fused.exr")
-    png = fm.to_png(out / "fused.png")
+    exr = write_fused_map(out / "fused.exr", fm)
+    png = write_fused_png(out / "fused.png", fm)
     known = fm.hazard.known
     summary = {"fused": str(exr), "png": str(png), "sensors": list(fm.sensors),
                "inputs": [str(f) for f in files], "grid": fm.grid.to_dict(),

@@ -140,6 +140,7 @@ def _run(args) -> int:
         default_intensity_scale,
     )
     from landsight.scenes.dem import load_dem
+    from landsight.studies.mapfiles import write_hazard_png
 
     lander = lander_from_args(args)
     window = (None if args.window is None else
@@ -186,9 +187,9 @@ def _run(args) -> int:
         summary["png_camera"] = str(out / "hazard_camera.png")
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed command creates nothing
     write_exr(out / "hazard.exr", channels, meta)
-    lidar.to_png(out / "hazard.png")
+    write_hazard_png(out / "hazard.png", lidar)
     if args.image is not None:
-        camera_png.to_png(out / "hazard_camera.png")
+        write_hazard_png(out / "hazard_camera.png", camera_png)
     print(f"landsight hazard: {grid.rows} x {grid.cols} cells of {grid.cell_size_m:g} m, "
           f"coverage {lidar.coverage:.1%} -> {out / 'hazard.exr'}")
     print(json.dumps(summary))

@@ -26,13 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from landsight.core.errors import InputError
-from landsight.renderers.camera import (
-    RESOLUTION_PX_RANGE,
-    SPP_RANGE,
-    CameraModel,
-    RenderSettings,
-)
+from landsight.renderers.camera import SPP_RANGE, RenderSettings
 from landsight.renderers.exposure import ExposureControl
+from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE, CameraModel
 from landsight.renderers.noise import NoiseModel
 from landsight.renderers.optics import Optics
 from landsight.renderers.sensor_model import SensorModel
@@ -318,7 +314,7 @@ def setup_backend(req: SceneRequest) -> str:
 
 def camera_pose(req: SceneRequest, terrain):
     """Camera over the grid centre, ``altitude`` above the median valid elevation."""
-    from landsight.renderers.camera import nadir_altitude_for_footprint
+    from landsight.renderers.intrinsics import nadir_altitude_for_footprint
     from landsight.scenes.pose import Pose
 
     cx, cy = terrain.grid.center_m

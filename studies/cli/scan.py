@@ -35,15 +35,17 @@ SENSORS = ("lidar", "radar")
 #: Project defaults per sensor: altitude above the median terrain (m), map cell (m).
 DEFAULT_ALTITUDE_M = {"lidar": 100.0, "radar": 250.0}
 DEFAULT_MAP_CELL_M = {"lidar": 0.5, "radar": 20.0}
-RETURN_MODES = {"lidar": ("first", "last", "strongest", "mean"),
-                "radar": ("leading_edge", "centroid")}
+#: The range modes of each sensor, its default first: the models' ``RANGE_MODES``
+#: (renderers.lidar, renderers.radar), repeated so that the CLI starts without them.
+RANGE_MODES = {"lidar": ("first", "last", "strongest", "mean"),
+               "radar": ("leading-edge", "centroid")}
 #: Model field -> CLI option, for error messages.
 _OPTION_OF = {"rows": "--beams", "cols": "--beams", "fov_x_deg": "--fov-deg",
               "fov_y_deg": "--fov-deg", "divergence_mrad": "--divergence-mrad",
               "beamwidth_deg": "--beamwidth-deg", "subrays": "--subrays",
               "noise_m": "--noise-m", "noise_range_frac": "--noise-range-frac",
-              "range_resolution_m": "--range-resolution-m", "return_mode": "--return-mode",
-              "range_mode": "--return-mode", "jitter_deg": "--jitter-deg",
+              "range_resolution_m": "--range-resolution-m", "range_mode": "--range-mode",
+              "jitter_deg": "--jitter-deg",
               "max_incidence_deg": "--max-incidence-deg", "seed": "--seed"}
 
 
@@ -89,9 +91,10 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                    help=f"sub-rays per beam, [1, 65536] (default {16 if lidar else 1024})")
     m.add_argument("--noise-m", default=None, metavar="M",
                    help=f"range noise sigma, metres, >= 0 (default {0.05 if lidar else 0.5:g})")
-    m.add_argument("--return-mode", default=RETURN_MODES[sensor][0],
-                   choices=RETURN_MODES[sensor],
-                   help=f"beam range estimator (default {RETURN_MODES[sensor][0]})")
+    m.add_argument("--range-mode", "--return-mode", dest="range_mode",
+                   default=RANGE_MODES[sensor][0], choices=RANGE_MODES[sensor],
+                   help=f"beam range estimator (default {RANGE_MODES[sensor][0]}; "
+                        "--return-mode is its former name)")
     m.add_argument("--seed", default="0", metavar="N",
                    help="seed of the sensor noise and jitter (and of the terrain unless "
                         "--terrain-seed), >= 0 (default 0)")
@@ -124,10 +127,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 # --- option checks ------------------------------------------------------------------------
 def _beams(value: str) -> tuple[int, int]:
+    from landsight.renderers.beam_sensor import FIELD_RANGES
+
     parts = str(value).lower().split("x")
     if len(parts) not in (1, 2):
         raise InputError("--beams", f"must be N or ROWSxCOLS, got {value!r}")
-    n = [integer(p, "--beams", 1, 4096) for p in parts]
+    n = [integer(p, "--beams", *FIELD_RANGES["rows"][:2]) for p in parts]
     return (n[0], n[0]) if len(n) == 1 else (n[0], n[1])
 
 
@@ -157,6 +162,7 @@ class ScanRequest:
 
 def parse_request(args: argparse.Namespace) -> ScanRequest:
     """Check every option; touches neither the disk nor Mitsuba."""
+    from landsight.renderers.beam_sensor import FIELD_RANGES
     from landsight.renderers.lidar import LidarModel
     from landsight.renderers.radar import RadarModel
     from landsight.scenes.pose import Attitude
@@ -183,25 +189,25 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
     y = None if args.y is None else number(args.y, "--y")
     attitude = Attitude(number(args.roll, "--roll"), number(args.pitch, "--pitch"),
                         number(args.yaw, "--yaw"))
-    kw = {"jitter_deg": number(args.jitter_deg, "--jitter-deg", 0.0, 10.0)}
+    kw = {"jitter_deg": number(args.jitter_deg, "--jitter-deg", *FIELD_RANGES["jitter_deg"])}
     if args.beams is not None:
         kw["rows"], kw["cols"] = _beams(args.beams)
     if args.fov_deg is not None:
-        kw["fov_x_deg"] = kw["fov_y_deg"] = number(args.fov_deg, "--fov-deg", 0.0, 170.0,
-                                                    False)
+        kw["fov_x_deg"] = kw["fov_y_deg"] = number(args.fov_deg, "--fov-deg",
+                                                    *FIELD_RANGES["fov_x_deg"])
     if args.subrays is not None:
-        kw["subrays"] = integer(args.subrays, "--subrays", 1, 65536)
+        kw["subrays"] = integer(args.subrays, "--subrays", *FIELD_RANGES["subrays"][:2])
     if args.noise_m is not None:
         kw["noise_m"] = number(args.noise_m, "--noise-m", 0.0)
     try:
         if sensor == "lidar":
             kw["divergence_mrad"] = number(args.divergence_mrad, "--divergence-mrad", 0.0,
                                             None, False)
-            model = LidarModel(return_mode=args.return_mode, **kw)
+            model = LidarModel(range_mode=args.range_mode, **kw)
         else:
             kw["beamwidth_deg"] = number(args.beamwidth_deg, "--beamwidth-deg", 0.0, 60.0,
                                           False)
-            model = RadarModel(range_mode=args.return_mode, **kw)
+            model = RadarModel(range_mode=args.range_mode, **kw)
     except InputError as exc:
         raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
     cell = number(args.cell_size, "--cell-size", 0.0, None, False)
@@ -240,12 +246,13 @@ def _backend(req: ScanRequest) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from landsight.hazard.elevation_map import grid_covering, grid_points, write_geotiff
+    from landsight.hazard.elevation_map import grid_covering, grid_points
     from landsight.renderers.lidar import scan_lidar
     from landsight.renderers.radar import scan_radar
     from landsight.renderers.scan import write_scan
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
+    from landsight.studies.mapfiles import write_elevation_map
 
     req = parse_request(args)
     terrain = _terrain(req)
@@ -268,7 +275,7 @@ def _run(args: argparse.Namespace) -> int:
     req.out.mkdir(parents=True, exist_ok=True)
     exr = write_scan(req.out / f"{req.sensor}.exr", scan)
     crs = terrain.metadata.get("crs_wkt") or None
-    tif = write_geotiff(req.out / "elevation.tif", emap, crs=crs)
+    tif = write_elevation_map(req.out / "elevation.tif", emap, crs=crs)
     for w in caught:
         print(f"landsight scan {req.sensor}: warning: {w.message}", file=sys.stderr)
     print(f"wrote {exr} ({scan.coverage:.0%} of {scan.shape[0]}x{scan.shape[1]} beams "

@@ -63,19 +63,18 @@ def register(subparsers) -> None:
 def load_map(path: str):
     """``(HazardMap, certainty or None)`` from a fused.exr or a hazard.exr."""
     from landsight.core.exr import read_exr
-    from landsight.fusion.fuse import FusedMap
-    from landsight.hazard.maps import HazardMap
+    from landsight.studies.mapfiles import read_fused_map, read_hazard_map
 
     channels, meta = read_exr(path)
     if "grid" not in meta:
         raise InputError("--hazard", f"{path} has no landsight grid (not a hazard map)")
     if {"H", "B"} <= set(channels):
-        fm = FusedMap.read(path)
+        fm = read_fused_map(path)
         return fm.hazard, fm.certainty
     if meta.get("sensor") == "fused" or "H" in channels:
         # a fused map that lost its certainty must not pass for a fully certain one
         raise InputError("--hazard", f"{path} is a fused map without its certainty channel B")
-    return HazardMap.read(path), None
+    return read_hazard_map(path), None
 
 
 def run(args) -> int:

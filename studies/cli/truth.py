@@ -71,6 +71,7 @@ def run(args) -> int:
     from landsight.core.exr import write_exr
     from landsight.hazard.truth import TRUTH_LAYERS, ground_truth
     from landsight.scenes.dem import save_geotiff
+    from landsight.studies.mapfiles import write_hazard_png
 
     lander = lander_from_args(args)
     out = Path(args.out)
@@ -100,7 +101,7 @@ def run(args) -> int:
     tif = save_geotiff(out / "truth.tif", np.where(safe, 255, 0), grid, nodata_mask=unknown,
                        crs=terrain.metadata.get("crs_wkt") or None, dtype="uint8",
                        nodata=TIF_NODATA)
-    png = truth.binary.to_png(out / "truth.png")
+    png = write_hazard_png(out / "truth.png", truth.binary)
     known = ~unknown
     n_known = int(known.sum())
     summary = {"exr": str(exr), "tif": str(tif), "png": str(png), "truth_model": args.model,

@@ -21,7 +21,7 @@ from landsight.studies.figures.style import STYLE, grid_shape, new_figure, panel
 
 @dataclass(frozen=True)
 class Curve:
-    """One line of a curve panel.
+    """One line of a curve panel, in its sensor's colour, with an optional band.
 
     Parameters
     ----------

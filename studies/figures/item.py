@@ -36,9 +36,10 @@ class FigureItem:
     note: str = ""
 
 
-def write_csv(path: Path, table: pd.DataFrame | list[dict]) -> Path:
-    """Write a table (a frame or a list of row dicts) as CSV, atomically."""
-    frame = pd.DataFrame(table) if isinstance(table, list) else table.infer_objects()
+def write_csv(path: Path, table: pd.DataFrame | list[dict] | dict) -> Path:
+    """Write a table (a frame, row dicts or a dict of columns) as CSV, atomically; the
+    frame's object columns are written as the types their values share."""
+    frame = table.infer_objects() if isinstance(table, pd.DataFrame) else pd.DataFrame(table)
     return atomic_write_bytes(path, frame.to_csv(index=False).encode())
 
 

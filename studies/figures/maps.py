@@ -45,6 +45,8 @@ class Marker:
 class MapPanel:
     """One image panel.
 
+    UNKNOWN cells and non-finite values are drawn in :data:`UNKNOWN_COLOR`.
+
     Parameters
     ----------
     title : str

@@ -84,8 +84,9 @@ def figure_confusion(res: StudyResults, out_dir: Path) -> FigureItem | None:
         fused = names == "fused"
         names = names.where(~fused, "fused (" + conf["suite"].astype(str) + ")")
     summed = conf.assign(name=names).groupby(["name", "true", "pred"], sort=False)["count"].sum()
-    order = [s for s in SENSORS if s in summed.index.levels[0]] + sorted(
-        k for k in summed.index.levels[0] if k.startswith("fused"))
+    present = set(summed.index.get_level_values("name"))
+    order = [s for s in SENSORS if s in present] + sorted(k for k in present
+                                                          if k.startswith("fused"))
     mats = {name: summed.loc[name].unstack("pred").to_numpy(np.int64) for name in order}
     fig = plot_confusion_matrices(mats, CLASS_NAMES,
                                   title="Confusion matrices (summed over samples)")

@@ -22,7 +22,7 @@ from landsight.core.errors import InputError
 #: One colour per sensor, the same in every figure (Okabe-Ito palette).
 SENSOR_COLORS = {"camera": "#E69F00", "lidar": "#0072B2", "radar": "#009E73",
                  "fused": "#1A1A1A"}
-#: Colour of UNKNOWN cells (the dim red of :meth:`landsight.hazard.maps.HazardMap.to_png`).
+#: Colour of UNKNOWN cells (the dim red of :data:`landsight.hazard.maps.UNKNOWN_BGR`).
 UNKNOWN_COLOR = (120 / 255, 40 / 255, 40 / 255)
 #: Line styles that tell groups (suites, rule sets) apart within one sensor colour.
 GROUP_LINESTYLES = ("-", "--", ":", "-.")
@@ -30,6 +30,11 @@ GROUP_MARKERS = ("o", "s", "^", "D", "v", "P")
 #: Site and target markers on maps (and in the 3-D view).
 SITE_COLOR = "#D55E00"
 TARGET_COLOR = "#56B4E9"
+#: Final site of a descent: truly safe / not truly safe (colour and marker both differ).
+SAFE_SITE_COLOR = "#009E73"
+UNSAFE_SITE_COLOR = "#D55E00"
+#: Axes background where a track panel's view reaches past its map.
+OUTSIDE_MAP_COLOR = "#E3EBF3"
 
 STYLE = {
     "font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,

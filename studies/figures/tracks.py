@@ -17,25 +17,25 @@ from matplotlib.patches import Circle, Patch
 
 from landsight.studies.figures.maps import MapPanel, masked_map
 from landsight.studies.figures.style import (
+    OUTSIDE_MAP_COLOR,
+    SAFE_SITE_COLOR,
     SITE_COLOR,
     STYLE,
     TARGET_COLOR,
     UNKNOWN_COLOR,
+    UNSAFE_SITE_COLOR,
     grid_shape,
     new_figure,
     panel_axes,
 )
 
-#: Final site of a descent: truly safe / not truly safe (colour and marker both differ).
-SAFE_SITE_COLOR = "#009E73"
-UNSAFE_SITE_COLOR = "#D55E00"
-#: Axes background where a track panel's view reaches past its map.
-OUTSIDE_MAP_COLOR = "#E3EBF3"
-
 
 @dataclass(frozen=True)
 class TrackPanel:
     """One descent drawn over a map: the selected site at every step.
+
+    :func:`plot_track_panels` joins the sites in step order, colours them by altitude and
+    draws them over ``background``, zoomed to ``view``.
 
     Parameters
     ----------

@@ -12,12 +12,11 @@ from landsight.fusion.alignment import (
     centroid_offset_nadir,
     common_centre_cells,
     common_grid,
-    image_footprint,
     measured_ground_z,
     place_general,
-    place_image_map,
     place_nadir,
 )
+from landsight.fusion.projection import image_footprint, place_image_map
 from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
@@ -180,7 +179,7 @@ def test_align_rejects_bad_configuration():
 
 
 def test_homography_warp_equals_explicit_projection():
-    from landsight.fusion.alignment import _project_points, project_image_array
+    from landsight.fusion.projection import _project_points, project_image_array
 
     rng = np.random.default_rng(11)
     v = rng.uniform(0, 255, (20, 24))

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from landsight.core.exr import read_exr
-from landsight.fusion.fuse import FusedMap
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
+from landsight.studies.mapfiles import read_fused_map, write_hazard_map
 
 # Altitude 100 m is fully NEAR: beta camera 1 (HIGH), lidar 0.5 (MEDIUM), radar 0.1 (LOW).
 B_C, B_L, B_R = 1.0, 0.5, 0.1
@@ -23,13 +23,14 @@ def write_frame(d, lidar_unknown_quadrant=True):
     lu = np.zeros((8, 8), bool)
     if lidar_unknown_quadrant:
         lu[:4, :4] = True  # the lidar did not see the north-west quadrant
-    HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), fine, "camera").write(
-        d / "camera.hazard.exr")
-    HazardMap(np.full((8, 8), 170.0), lu, fine, "lidar").write(d / "lidar.hazard.exr")
-    HazardMap(np.full((2, 2), 85.0), np.zeros((2, 2), bool), coarse, "radar").write(
-        d / "radar.hazard.exr")
+    write_hazard_map(d / "camera.hazard.exr",
+                     HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), fine, "camera"))
+    write_hazard_map(d / "lidar.hazard.exr", HazardMap(np.full((8, 8), 170.0), lu, fine, "lidar"))
+    write_hazard_map(d / "radar.hazard.exr",
+                     HazardMap(np.full((2, 2), 85.0), np.zeros((2, 2), bool), coarse, "radar"))
     # Not sensor maps: a truth map and a raw frame without a grid are skipped.
-    HazardMap(np.zeros((2, 2)), np.zeros((2, 2), bool), coarse, "truth").write(d / "truth.exr")
+    write_hazard_map(d / "truth.exr",
+                     HazardMap(np.zeros((2, 2)), np.zeros((2, 2), bool), coarse, "truth"))
     from landsight.core.exr import write_exr
 
     write_exr(d / "camera.exr", {"R": np.zeros((4, 4))}, {"pose": {}})
@@ -44,7 +45,7 @@ def test_fuse_three_sensors_by_hand(tmp_path, capsys):
     ch, meta = read_exr(tmp_path / "fused.exr")
     assert set(ch) == {"H", "B", "unknown"}
     assert meta["grid"]["cell_size_m"] == 4.0  # coarsest cell
-    fm = FusedMap.read(tmp_path / "fused.exr")
+    fm = read_fused_map(tmp_path / "fused.exr")
     all3 = (B_C * 255 * 42.5 + B_L * 170 * 85 + B_R * 85 * 85) / (B_C * 42.5 + B_L * 85 + B_R * 85)
     no_lidar = (B_C * 255 * 42.5 + B_R * 85 * 85) / (B_C * 42.5 + B_R * 85)
     np.testing.assert_allclose(fm.hazard.value, [[no_lidar, all3], [all3, all3]], rtol=1e-5)
@@ -58,7 +59,7 @@ def test_fuse_sun_aware_low_sun_lowers_camera(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["fuse", str(tmp_path), "--altitude", "100", "--certainty-rules", "sun-aware",
                  "--sun-elevation", "5", "--out", str(out)]) == 0
-    fm = FusedMap.read(out / "fused.exr")
+    fm = read_fused_map(out / "fused.exr")
     # Camera certainty is LOW (peak 0.1) at a 5 deg sun.
     np.testing.assert_allclose(fm.certainty, (0.1 + B_L + B_R) / 3, rtol=1e-5)
 
@@ -85,17 +86,18 @@ def test_fuse_places_an_image_space_camera_map(tmp_path, capsys):
     # Lidar on a world grid 8 x 8 m with an elevation layer at z = -2 m; the camera map is
     # in image space, nadir at z = 98 m (100 m above that ground), spanning exactly 8 m.
     grid = GeoGrid(0.0, 8.0, 1.0, 8, 8)
-    HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), grid, "lidar",
-              layers={"elevation_m": np.full((8, 8), -2.0)}).write(tmp_path / "lidar.hazard.exr")
+    write_hazard_map(tmp_path / "lidar.hazard.exr",
+                     HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), grid, "lidar",
+                               layers={"elevation_m": np.full((8, 8), -2.0)}))
     fov = 2 * np.degrees(np.arctan(4.0 / 100.0))
     v = np.full((8, 8), 255.0)
     v[:, :4] = 0.0  # the west half of the image is UNSAFE
     meta = {"frame": "image", "sensor_pose": {"x_m": 4.0, "y_m": 4.0, "z_m": 98.0},
             "intrinsics": {"fov_deg": fov, "rows": 8, "cols": 8}}
-    HazardMap(v, np.zeros((8, 8), bool), GeoGrid(0, 0, 1, 8, 8), "camera",
-              metadata=meta).write(tmp_path / "camera.hazard.exr")
+    write_hazard_map(tmp_path / "camera.hazard.exr", HazardMap(
+        v, np.zeros((8, 8), bool), GeoGrid(0, 0, 1, 8, 8), "camera", metadata=meta))
     assert main(["fuse", str(tmp_path), "--altitude", "100"]) == 0
-    fm = FusedMap.read(tmp_path / "fused.exr")
+    fm = read_fused_map(tmp_path / "fused.exr")
     assert fm.grid.shape == (8, 8)
     west = (B_C * 0 * 42.5 + B_L * 170 * 85) / (B_C * 42.5 + B_L * 85)
     east = (B_C * 255 * 42.5 + B_L * 170 * 85) / (B_C * 42.5 + B_L * 85)
@@ -106,10 +108,10 @@ def test_fuse_places_an_image_space_camera_map(tmp_path, capsys):
 def test_maps_that_share_no_ground_exit_2(tmp_path, capsys):
     a = GeoGrid(0.0, 8.0, 1.0, 8, 8)
     far = GeoGrid(100000.0, 8.0, 1.0, 8, 8)  # 100 km east: an 11 x 100 000 grid otherwise
-    HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), a, "camera").write(
-        tmp_path / "camera.hazard.exr")
-    HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), far, "lidar").write(
-        tmp_path / "lidar.hazard.exr")
+    write_hazard_map(tmp_path / "camera.hazard.exr",
+                     HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool), a, "camera"))
+    write_hazard_map(tmp_path / "lidar.hazard.exr",
+                     HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), far, "lidar"))
     out = tmp_path / "out"
     assert main(["fuse", str(tmp_path), "--altitude", "100", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()

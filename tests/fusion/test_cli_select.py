@@ -11,6 +11,7 @@ from landsight.fusion.fuse import fuse_maps
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
+from landsight.studies.mapfiles import write_fused_map, write_hazard_map
 
 
 def _last_json(capsys):
@@ -21,7 +22,8 @@ def test_select_on_hazard_exr(tmp_path, capsys):
     grid = GeoGrid(1000.0, 2000.0, 0.5, 20, 20)  # x 1000..1010, y 1990..2000
     v = np.full((20, 20), 255.0)
     v[8:12, 8:12] = 0.0  # a rock at the target
-    path = HazardMap(v, np.zeros((20, 20), bool), grid, "lidar").write(tmp_path / "h.exr")
+    path = write_hazard_map(tmp_path / "h.exr",
+                            HazardMap(v, np.zeros((20, 20), bool), grid, "lidar"))
     rc = main(["select", "--hazard", str(path), "--target-x", "1005", "--target-y", "1995",
                "--footprint", "2"])
     assert rc == 0
@@ -51,7 +53,7 @@ def test_select_on_fused_exr_and_no_site(tmp_path, capsys):
             HazardMap(np.full((2, 2), 255.0), np.array([[False, True], [True, True]]), grid,
                       "lidar")]
     fm = fuse_maps(maps, [0.9, 0.6])
-    path = fm.write(tmp_path / "fused.exr")
+    path = write_fused_map(tmp_path / "fused.exr", fm)
     assert main(["select", "--hazard", str(path), "--target-x", "1.5", "--target-y", "0.5",
                  "--footprint", "0"]) == 0
     site = _last_json(capsys)
@@ -77,8 +79,8 @@ def test_select_on_fused_exr_and_no_site(tmp_path, capsys):
 def test_select_bad_input_exits_2(tmp_path, capsys):
     assert main(["select", "--hazard", str(tmp_path / "none.exr"), "--target-x", "0",
                  "--target-y", "0"]) == 2
-    path = HazardMap(np.full((2, 2), 255.0), np.zeros((2, 2), bool),
-                     GeoGrid(0, 2, 1, 2, 2)).write(tmp_path / "h.exr")
+    path = write_hazard_map(tmp_path / "h.exr", HazardMap(
+        np.full((2, 2), 255.0), np.zeros((2, 2), bool), GeoGrid(0, 2, 1, 2, 2)))
     assert main(["select", "--hazard", str(path), "--target-x", "0", "--target-y", "0",
                  "--min-certainty", "2"]) == 2
     assert "--min-certainty" in capsys.readouterr().err
@@ -88,8 +90,8 @@ def test_far_target_and_fused_map_without_certainty_exit_2(tmp_path, capsys):
     from landsight.core.exr import write_exr
 
     grid = GeoGrid(0.0, 10.0, 1.0, 10, 10)
-    path = HazardMap(np.full((10, 10), 255.0), np.zeros((10, 10), bool), grid).write(
-        tmp_path / "hazard.exr")
+    path = write_hazard_map(tmp_path / "hazard.exr",
+                            HazardMap(np.full((10, 10), 255.0), np.zeros((10, 10), bool), grid))
     assert main(["select", "--hazard", str(path), "--target-x", "1e9", "--target-y", "0"]) == 2
     err = capsys.readouterr().err
     assert "--target-x: the target is 1e+09 m from the map" in err

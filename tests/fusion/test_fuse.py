@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.core.exr import read_exr
-from landsight.fusion.fuse import FusedMap, fuse_hazard, fuse_maps, fused_certainty
-from landsight.hazard.maps import HazardMap
+from landsight.fusion.fuse import fuse_hazard, fuse_maps, fused_certainty
+from landsight.hazard.maps import UNKNOWN_BGR, HazardMap
 from landsight.scenes.grid import GeoGrid
 
 # Peaks and areas of the docs/method.md section 2 triangles, written out by hand.
@@ -94,25 +93,20 @@ def _maps():
             ((H_C, U_C, "camera"), (H_L, U_L, "lidar"), (H_R, U_R, "radar"))]
 
 
-def test_fused_map_exr_round_trip_and_png(tmp_path):
+def test_fused_map_and_its_preview():
     fm = fuse_maps(_maps(), [BETA_C, BETA_L, BETA_R])
     assert fm.hazard.sensor == "fused"
     assert fm.sensors == ("camera", "lidar", "radar")
     assert len(fm.betas) == 3 and fm.betas[1][0, 1] == 0.0  # UNKNOWN -> beta 0
-    path = fm.write(tmp_path / "fused.exr")
-    ch, meta = read_exr(path)
-    assert set(ch) == {"H", "B", "unknown"}
-    assert meta["grid"] == {"origin_x_m": 0.0, "origin_y_m": 4.0, "cell_size_m": 1.0,
-                            "rows": 1, "cols": 4}
-    back = FusedMap.read(path)
-    np.testing.assert_allclose(back.hazard.value, fm.hazard.value)
-    np.testing.assert_allclose(back.certainty, fm.certainty)
-    assert back.unknown.tolist() == [[False, False, True, False]]
-    png = fm.to_png(tmp_path / "fused.png")
-    import cv2
-
-    img = cv2.imread(str(png))
-    assert img.shape[0] == 1 and img.shape[1] > 8  # two panels side by side
+    img = fm.preview()
+    # two panels (H, then B) of 4 columns with a white gap of 2 between
+    assert img.dtype == np.uint8 and img.shape == (1, 10, 3)
+    h = np.clip(fm.hazard.value, 0, 255).astype(np.uint8)[0]
+    b = np.clip(fm.certainty * 255.0 + 0.5, 0, 255).astype(np.uint8)[0]
+    for panel, gray in ((img[0, :4], h), (img[0, 6:], b)):
+        assert panel[2].tolist() == list(UNKNOWN_BGR)  # cell 2: no sensor saw it
+        assert all(panel[c].tolist() == [gray[c]] * 3 for c in (0, 1, 3))
+    assert (img[0, 4:6] == 255).all()
 
 
 def test_fuse_maps_rejects_unaligned_and_bad_beta():

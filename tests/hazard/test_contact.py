@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.hazard.contact import contact_geometry, disc_offsets, lander_contact
+from landsight.hazard.contact import lander_contact
+from landsight.hazard.contact_geometry import contact_geometry, disc_offsets
 from landsight.hazard.lander import LanderSpec
 from tests.hazard.contact_reference import reference_contact
 

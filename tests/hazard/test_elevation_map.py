@@ -6,13 +6,7 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.hazard.elevation_map import (
-    ElevationMap,
-    grid_covering,
-    grid_points,
-    read_geotiff,
-    write_geotiff,
-)
+from landsight.hazard.elevation_map import ElevationMap, grid_covering, grid_points
 from landsight.scenes.grid import GeoGrid
 
 
@@ -112,22 +106,16 @@ def test_bad_input():
         grid_points([0.0], [0.0], [0.0], grid, fill_holes=True, max_hole_cells=0)
 
 
-def test_geotiff_round_trip(tmp_path):
-    import rasterio
 
-    grid = GeoGrid(1000.0, 2000.0, 2.0, 6, 7)
-    rng = np.random.default_rng(0)
-    elev = rng.normal(100, 5, grid.shape).astype(np.float32)
-    unknown = rng.random(grid.shape) < 0.3
-    emap = ElevationMap(elevation_m=elev, unknown=unknown,
-                        filled=np.zeros(grid.shape, bool),
-                        count=(~unknown).astype(np.int32), grid=grid)
-    path = write_geotiff(tmp_path / "elevation.tif", emap)
-    z, unk, g = read_geotiff(path)
-    assert g == grid
-    np.testing.assert_array_equal(unk, unknown)
-    np.testing.assert_array_equal(z[~unknown], elev[~unknown])
-    with rasterio.open(path) as src:
-        assert src.transform.c == 1000.0 and src.transform.f == 2000.0
-        assert src.transform.a == 2.0 and src.transform.e == -2.0
-        assert np.isnan(src.read(1)[unknown]).all()
+def test_elevation_map_casts_and_checks_its_arrays():
+    grid = GeoGrid(0.0, 2.0, 1.0, 2, 3)
+    elev = np.arange(6.0).reshape(2, 3) + 1.0
+    unknown = np.array([[0, 1, 0], [0, 0, 0]])
+    emap = ElevationMap(elevation_m=elev, unknown=unknown, filled=np.zeros((2, 3), int),
+                        count=np.ones((2, 3)), grid=grid)
+    assert [a.dtype for a in (emap.elevation_m, emap.unknown, emap.filled, emap.count)] == [
+        np.float32, bool, bool, np.int32]
+    assert emap.elevation_m.tolist() == [[1.0, 0.0, 3.0], [4.0, 5.0, 6.0]]  # 0 under UNKNOWN
+    with pytest.raises(InputError, match="count: shape \\(3, 2\\) does not match grid"):
+        ElevationMap(elevation_m=elev, unknown=unknown, filled=np.zeros((2, 3), bool),
+                     count=np.ones((3, 2)), grid=grid)

@@ -32,7 +32,7 @@ def tangents(w: int, h: int, fov_deg: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_default_intrinsics_are_1p25_mrad_and_73p3_deg():
-    from landsight.renderers.camera import CameraModel
+    from landsight.renderers.intrinsics import CameraModel
 
     cam = CameraModel()
     assert cam.shape == (1024, 1024)
@@ -44,7 +44,7 @@ def test_default_intrinsics_are_1p25_mrad_and_73p3_deg():
 @pytest.mark.parametrize("kwargs", [{"width_px": 0}, {"ifov_mrad": 0.0}, {"ifov_mrad": 4.0},
                                     {"height_px": 2.5}])
 def test_bad_intrinsics_raise(kwargs):
-    from landsight.renderers.camera import CameraModel
+    from landsight.renderers.intrinsics import CameraModel
 
     with pytest.raises(InputError):
         CameraModel(**kwargs)
@@ -55,7 +55,8 @@ def test_pixel_rays_match_mitsuba_sample_ray(variant, attitude):
     import mitsuba as mi
 
     from landsight.renderers.backend import is_jit_variant
-    from landsight.renderers.camera import CameraModel, mitsuba_sensor, pixel_directions
+    from landsight.renderers.camera import mitsuba_sensor
+    from landsight.renderers.intrinsics import CameraModel, pixel_directions
     from landsight.renderers.scene import build_scene
 
     tscene = build_scene(flat_terrain(16), Sun(45.0, 0.0))
@@ -82,7 +83,8 @@ def test_pixel_rays_match_mitsuba_sample_ray(variant, attitude):
 
 
 def test_flat_plane_radiance_and_dn_match_lambert_closed_form(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import RenderSettings, render_frame
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
     from landsight.renderers.sensor_model import SensorModel
 
@@ -100,7 +102,8 @@ def test_flat_plane_radiance_and_dn_match_lambert_closed_form(variant):
 
 
 def test_path_integrator_on_a_plane_equals_closed_form(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     tscene = build_scene(flat_terrain(), Sun(20.0, 90.0, 100.0), Surface(albedo=0.5))
@@ -111,8 +114,9 @@ def test_path_integrator_on_a_plane_equals_closed_form(variant):
 
 @pytest.mark.parametrize("height_m", [7.5, 123.0])
 def test_range_on_flat_plane_is_h_over_cos_theta(variant, height_m):
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     tscene = build_scene(flat_terrain(256, 1.0, z_m=2.0), Sun(30.0, 0.0))
     w, h = 96, 64
@@ -131,8 +135,9 @@ def test_range_on_flat_plane_is_h_over_cos_theta(variant, height_m):
 
 def test_rolled_and_pitched_boresight_hits_h_tan_theta(variant):
     """Paper eqs. 2-3: a sensor tilted by theta at height h looks at h tan(theta)."""
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     tscene = build_scene(flat_terrain(256), Sun(30.0, 0.0))
     cam = CameraModel.from_fov(20.0, 33)  # odd size: the centre pixel is the boresight
@@ -148,8 +153,9 @@ def test_rolled_and_pitched_boresight_hits_h_tan_theta(variant):
 
 def test_yaw_turns_image_counter_clockwise(variant):
     """Yaw +90 deg: image right becomes north, so the right image edge sees +y."""
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     tscene = build_scene(flat_terrain(128), Sun(30.0, 0.0))
     gt = trace_ground_truth(tscene, CameraModel.from_fov(40.0, 9), Pose(0, 0, 30.0,
@@ -160,8 +166,9 @@ def test_yaw_turns_image_counter_clockwise(variant):
 
 
 def test_labels_come_from_the_hit_cell(variant):
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     n, cell = 64, 1.0
     grid = GeoGrid.centered(n, n, cell)
@@ -180,8 +187,9 @@ def test_labels_come_from_the_hit_cell(variant):
 
 
 def test_missed_pixels_are_invalid_with_nan_geometry(variant):
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     tscene = build_scene(flat_terrain(16), Sun(30.0, 0.0))
     cam = CameraModel.from_fov(FOV_DEG, 32)
@@ -223,8 +231,9 @@ def step_profile_hit(origin, dirs, h, y_top, cell):
 
 @pytest.mark.parametrize("elevation_deg", [10.0, 30.0, 60.0])
 def test_step_shadow_matches_closed_form_shadow_length(variant, elevation_deg):
-    from landsight.renderers.camera import CameraModel, pixel_directions, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel, pixel_directions
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     h, cell = 4.0, 0.25
     terrain, y_top = step_terrain(h, cell_m=cell)
@@ -243,7 +252,8 @@ def test_step_shadow_matches_closed_form_shadow_length(variant, elevation_deg):
 def test_same_seed_same_pixels_single_thread(variant):
     import drjit as dr
 
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import RenderSettings, render_frame
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     rng = np.random.default_rng(3)
@@ -275,7 +285,7 @@ def test_render_settings_reject_bad_values():
 
 
 def test_nadir_altitude_for_footprint():
-    from landsight.renderers.camera import CameraModel, nadir_altitude_for_footprint
+    from landsight.renderers.intrinsics import CameraModel, nadir_altitude_for_footprint
 
     cam = CameraModel.from_fov(90.0, 100, 50)
     # narrower axis: half-angle atan(tan(45 deg) / 2)
@@ -285,8 +295,9 @@ def test_nadir_altitude_for_footprint():
 def test_fused_jit_ground_truth_matches_the_numpy_path(variant):
     """Two independent implementations of the ground-truth rays agree."""
     from landsight.renderers.backend import is_jit_variant
-    from landsight.renderers.camera import CameraModel, trace_ground_truth
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     if not is_jit_variant():
         pytest.skip("scalar variant: only the numpy path exists")

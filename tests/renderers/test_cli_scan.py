@@ -12,9 +12,9 @@ SMALL = ["--terrain-size", "64", "--terrain-cell-size", "0.5"]
 
 def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
     from landsight.core.exr import read_exr
-    from landsight.hazard.elevation_map import read_geotiff
     from landsight.renderers.scan import CHANNELS, read_scan
     from landsight.scenes.procedural import generate
+    from landsight.studies.mapfiles import read_elevation_map
 
     out = tmp_path / "run"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "30", "--beams",
@@ -29,7 +29,7 @@ def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
     terrain = generate("flat", seed=3, size_cells=64, cell_size_m=0.5)
     z_ref = float(np.median(terrain.elevation_m))
     assert scan.pose.z_m == pytest.approx(z_ref + 30.0)
-    elev, unknown, grid = read_geotiff(out / "elevation.tif")
+    elev, unknown, grid = read_elevation_map(out / "elevation.tif")
     assert grid.cell_size_m == 0.25 and (~unknown).sum() > 0.5 * unknown.size
     zmin, zmax = terrain.elevation_range_m()
     known = elev[~unknown]
@@ -85,25 +85,25 @@ def test_missing_dem_exits_2(tmp_path, capsys):
 
 
 def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, capsys):
-    from landsight.hazard.elevation_map import read_geotiff
     from landsight.renderers.scan import read_scan
+    from landsight.studies.mapfiles import read_elevation_map
 
     out = tmp_path / "high"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "2000",
                "--beams", "8", "--subrays", "2", "--out", str(out)])
     assert rc == 0
     assert not read_scan(out / "lidar.exr").valid.any()
-    _, unknown, _ = read_geotiff(out / "elevation.tif")
+    _, unknown, _ = read_elevation_map(out / "elevation.tif")
     assert unknown.all()
     assert "warning" in capsys.readouterr().err
 
 
 def test_attitude_seeing_no_ground_gives_unknown_map(variant, tmp_path, capsys):
-    from landsight.hazard.elevation_map import read_geotiff
+    from landsight.studies.mapfiles import read_elevation_map
 
     out = tmp_path / "sky"
     rc = main(["scan", "radar", "--terrain", "flat", *SMALL, "--pitch", "150",
                "--subrays", "16", "--out", str(out)])
     assert rc == 0
-    assert read_geotiff(out / "elevation.tif")[1].all()
+    assert read_elevation_map(out / "elevation.tif")[1].all()
     assert "no beam returned" in capsys.readouterr().err

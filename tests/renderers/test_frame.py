@@ -18,7 +18,8 @@ EXPECTED_CHANNELS = {"R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "
 
 @pytest.fixture(scope="module")
 def frame(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import RenderSettings, render_frame
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     n = 48

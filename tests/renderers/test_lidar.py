@@ -46,7 +46,7 @@ def test_flat_plane_range_is_h_over_cos_theta(variant):
 
     h = 100.0
     ts = _flat()
-    m = LidarModel(rows=32, cols=32, return_mode="mean", **IDEAL)
+    m = LidarModel(rows=32, cols=32, range_mode="mean", **IDEAL)
     scan = scan_lidar(ts, Pose(0.0, 0.0, h), m)
     fx, fy = np.degrees(32e-3), np.degrees(32e-3)  # default FOV: beams x 1 mrad
     ax, ay = _beam_angles(32, 32, fx, fy)
@@ -63,7 +63,7 @@ def test_flat_plane_range_is_h_over_cos_theta(variant):
     half = 0.5e-3
     first = scan_lidar(ts, Pose(0.0, 0.0, h), LidarModel(rows=32, cols=32, **IDEAL)).range_m
     last = scan_lidar(ts, Pose(0.0, 0.0, h),
-                      LidarModel(rows=32, cols=32, return_mode="last", **IDEAL)).range_m
+                      LidarModel(rows=32, cols=32, range_mode="last", **IDEAL)).range_m
     assert np.all(first <= h / np.cos(theta) + 1e-4)
     assert np.all(first >= h / np.cos(np.maximum(theta - half, 0.0)) - 1e-4)
     assert np.all(last >= h / np.cos(theta) - 1e-4)
@@ -81,18 +81,18 @@ def test_range_noise_and_quantisation(variant):
     ts = _flat()
     ax, ay = _beam_angles(48, 48, 5.0, 5.0)
     truth = h / np.cos(_off_nadir(ax, ay))
-    m = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, return_mode="mean",
+    m = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, range_mode="mean",
                    noise_m=0.05, range_resolution_m=0.0)
     res = scan_lidar(ts, Pose(0.0, 0.0, h), m, seed=7).range_m - truth
     n = res.size
     assert abs(res.mean()) < 4 * 0.05 / np.sqrt(n)
     assert res.std() == pytest.approx(0.05, rel=4 / np.sqrt(2 * n))
     # range-proportional term: sigma = 0.01 + 0.001 R
-    m2 = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, return_mode="mean",
+    m2 = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, range_mode="mean",
                     noise_m=0.01, noise_range_frac=1e-3, range_resolution_m=0.0)
     res2 = scan_lidar(ts, Pose(0.0, 0.0, h), m2, seed=7).range_m - truth
     assert res2.std() == pytest.approx(0.01 + 1e-3 * truth.mean(), rel=4 / np.sqrt(2 * n))
-    q = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, return_mode="mean",
+    q = LidarModel(rows=48, cols=48, fov_x_deg=5.0, fov_y_deg=5.0, range_mode="mean",
                    noise_m=0.0, range_resolution_m=0.25)
     rq = scan_lidar(ts, Pose(0.0, 0.0, h), q).range_m
     np.testing.assert_allclose(rq / 0.25, np.round(rq / 0.25), atol=1e-4)
@@ -129,9 +129,9 @@ def test_divergence_smears_a_step_edge_over_the_footprint(variant):
     # the custom pattern replaces the model's beam grid
     kw = dict(rows=1, cols=1, divergence_mrad=div_mrad, subrays=256, **IDEAL)
     first = scan_lidar(ts, Pose(0, 0, h), LidarModel(**kw), beam_tangents=tangents)
-    last = scan_lidar(ts, Pose(0, 0, h), LidarModel(return_mode="last", **kw),
+    last = scan_lidar(ts, Pose(0, 0, h), LidarModel(range_mode="last", **kw),
                       beam_tangents=tangents)
-    mean = scan_lidar(ts, Pose(0, 0, h), LidarModel(return_mode="mean", **kw),
+    mean = scan_lidar(ts, Pose(0, 0, h), LidarModel(range_mode="mean", **kw),
                       beam_tangents=tangents)
     assert first.shape == (1, n) and first.model["pattern"] == "custom"
     assert first.valid.all() and last.valid.all()
@@ -155,7 +155,7 @@ def test_divergence_smears_a_step_edge_over_the_footprint(variant):
     narrow = scan_lidar(ts, Pose(0, 0, h), LidarModel(**dict(kw, divergence_mrad=1.0)),
                         beam_tangents=tangents)
     narrow_last = scan_lidar(ts, Pose(0, 0, h),
-                             LidarModel(return_mode="last", **dict(kw, divergence_mrad=1.0)),
+                             LidarModel(range_mode="last", **dict(kw, divergence_mrad=1.0)),
                              beam_tangents=tangents)
     n_mixed = ((narrow_last.range_m - narrow.range_m)[0] > 0.5 * step).sum()
     assert n_mixed <= (2 * h * np.tan(0.5e-3) + 0.05) / 0.01 + 2
@@ -224,7 +224,7 @@ def test_seeded_determinism_and_attitude_jitter(variant):
         assert 0 < abs(v) < 2.5
     # the ranges follow the jittered pose, not the nominal one
     ideal = scan_lidar(ts, Pose(0, 0, h), LidarModel(rows=16, cols=16, jitter_deg=0.5,
-                                                     return_mode="mean", **IDEAL), seed=11)
+                                                     range_mode="mean", **IDEAL), seed=11)
     np.testing.assert_allclose(ideal.range_m, h / -ideal.directions[..., 2], atol=1e-3)
 
 
@@ -287,7 +287,7 @@ def test_no_ground_in_view_gives_all_unknown_map(variant):
 
 @pytest.mark.parametrize("bad", [
     {"divergence_mrad": 0.0}, {"divergence_mrad": -1.0}, {"rows": 0}, {"cols": 0},
-    {"subrays": 0}, {"return_mode": "median"}, {"fov_x_deg": 0.0}, {"noise_m": -0.1},
+    {"subrays": 0}, {"range_mode": "median"}, {"fov_x_deg": 0.0}, {"noise_m": -0.1},
     {"min_range_m": 10.0, "max_range_m": 5.0}, {"max_incidence_deg": 0.0},
     {"jitter_deg": -1.0}, {"rows": 2.5}, {"cols": 5000},
 ])

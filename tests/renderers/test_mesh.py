@@ -68,8 +68,8 @@ def test_export_loads_back_in_trimesh(tmp_path, suffix):
 
 
 def test_mitsuba_mesh_bbox_and_albedo_attribute(variant):
+    from landsight.renderers.albedo import ALBEDO_ATTRIBUTE
     from landsight.renderers.mesh import terrain_mesh
-    from landsight.renderers.reflectance import ALBEDO_ATTRIBUTE
 
     t = terrain()
     mesh = terrain_mesh(t, MeshFrame(), vertex_albedo=np.full((6, 5), 0.5, np.float32))

@@ -297,7 +297,8 @@ def test_presets_are_physical(variant):
 
 
 def test_terrain_frame_with_every_model_and_an_albedo_map(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
     from landsight.scenes.procedural import generate

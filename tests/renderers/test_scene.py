@@ -70,7 +70,8 @@ def test_ray_test_sees_the_plane_only_from_below(variant):
 
 
 def test_set_sun_matches_a_rebuilt_scene(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     rng = np.random.default_rng(2)
@@ -84,9 +85,11 @@ def test_set_sun_matches_a_rebuilt_scene(variant):
 
 
 def test_albedo_map_halves_match_closed_form(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, trace_ground_truth
+    from landsight.renderers.camera import RenderSettings
     from landsight.renderers.camera import render_radiance as render
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
+    from landsight.renderers.truth_trace import trace_ground_truth
 
     n = 64
     grid = GeoGrid.centered(n, n, 1.0)
@@ -109,7 +112,8 @@ def test_albedo_map_shape_is_checked(variant):
 
 
 def test_sky_term_adds_its_irradiance(variant):
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     e, f, el, a = 400.0, 0.1, 40.0, 0.3
@@ -123,7 +127,8 @@ def test_sky_term_adds_its_irradiance(variant):
 
 def test_reflectance_registry(variant, monkeypatch):
     from landsight.renderers import reflectance
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
 
     assert reflectance.available_reflectances() == ("hapke", "lambert", "lommel-seeliger",
@@ -148,7 +153,8 @@ def test_2048_dem_builds_and_renders_within_4_gb():
         import numpy as np
         from landsight.renderers.backend import set_variant
         set_variant(threads=2)
-        from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+        from landsight.renderers.camera import RenderSettings, render_frame
+        from landsight.renderers.intrinsics import CameraModel
         from landsight.renderers.scene import build_scene
         from landsight.scenes.grid import GeoGrid
         from landsight.scenes.pose import Pose

@@ -41,7 +41,7 @@ def test_disc_directions_cover_the_disc():
 @pytest.mark.parametrize("el_deg, distance_au", [(15.0, 1.0), (30.0, 1.524)])
 def test_penumbra_width_behind_a_vertical_step(variant, el_deg, distance_au):
     from landsight.renderers.scene import build_scene
-    from landsight.renderers.sun_disc import visible_fraction
+    from landsight.renderers.truth_trace import visible_fraction
 
     h = 10.0
     sun = Sun(el_deg, 0.0, distance_au=distance_au, disc=True)  # sun in the north
@@ -70,8 +70,9 @@ def test_penumbra_width_behind_a_vertical_step(variant, el_deg, distance_au):
 def test_frame_with_disc_sun_has_shadow_fraction_channel(variant, tmp_path):
     import OpenEXR
 
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_frame
+    from landsight.renderers.camera import RenderSettings, render_frame
     from landsight.renderers.frame import read_frame, write_frame
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
 
@@ -105,7 +106,8 @@ def test_frame_with_disc_sun_has_shadow_fraction_channel(variant, tmp_path):
 
 def test_disc_sun_radiometry_and_set_sun(variant):
     """On open ground the disc delivers the same irradiance as the point sun."""
-    from landsight.renderers.camera import CameraModel, RenderSettings, render_radiance
+    from landsight.renderers.camera import RenderSettings, render_radiance
+    from landsight.renderers.intrinsics import CameraModel
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
 

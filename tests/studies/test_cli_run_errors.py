@@ -36,9 +36,10 @@ def test_select_infinite_target(tmp_path, capsys):
 
     from landsight.hazard.maps import HazardMap
     from landsight.scenes.grid import GeoGrid
+    from landsight.studies.mapfiles import write_hazard_map
 
-    path = HazardMap(np.full((4, 4), 255.0), np.zeros((4, 4), bool),
-                     GeoGrid(0.0, 4.0, 1.0, 4, 4)).write(tmp_path / "h.exr")
+    path = write_hazard_map(tmp_path / "h.exr", HazardMap(
+        np.full((4, 4), 255.0), np.zeros((4, 4), bool), GeoGrid(0.0, 4.0, 1.0, 4, 4)))
     assert main(["select", "--hazard", str(path), "--target-x", "inf", "--target-y", "0"]) == 2
     assert "--target-x: must be a finite number" in capsys.readouterr().err
 

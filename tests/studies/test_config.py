@@ -173,3 +173,17 @@ def test_large_sweeps_check_across_fields_too():
                                                   "sun.elevation_deg": list(range(1, 61))}})
     with pytest.raises(InputError, match="sweep: descent: .*end_altitude_m must be below"):
         expand_sweep(study)
+
+
+def test_lidar_return_mode_is_the_former_name_of_range_mode():
+    """``sensors.lidar.return_mode`` still reads as ``range_mode``: the same config, the
+    same hash; giving both is an unknown key."""
+    new = parse_study({"sensors": {"lidar": {"range_mode": "last"}}})
+    old = parse_study({"sensors": {"lidar": {"return_mode": "last"}}})
+    assert new.sensors.lidar.range_mode == old.sensors.lidar.range_mode == "last"
+    assert new.hash() == old.hash()
+    assert parse_study({}).sensors.radar.range_mode == "leading-edge"
+    with pytest.raises(InputError, match="sensors.lidar.return_mode"):
+        parse_study({"sensors": {"lidar": {"range_mode": "last", "return_mode": "first"}}})
+    with pytest.raises(InputError, match="sensors.lidar.range_mode"):
+        parse_study({"sensors": {"lidar": {"range_mode": "median"}}})

@@ -28,7 +28,7 @@ def test_descent_altitudes_closed_form():
 
 
 def test_steer_closed_form():
-    from landsight.studies.pipeline import steer
+    from landsight.studies.descent import steer
 
     # 3-4-5 triangle: 2 m along the way to (3, 4) is (1.2, 1.6); within reach: the target
     assert steer((0.0, 0.0), (3.0, 4.0), 2.0) == pytest.approx((1.2, 1.6))
@@ -74,8 +74,8 @@ def test_example_configs_validate(path):
 
 def test_truth_labels_on_the_fused_grid(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
-    from landsight.hazard.maps import HazardMap
-    from landsight.studies.pipeline import make_terrain
+    from landsight.studies.build import terrain as make_terrain
+    from landsight.studies.mapfiles import read_hazard_map
 
     doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}
@@ -83,7 +83,7 @@ def test_truth_labels_on_the_fused_grid(tmp_path, variant, tiny_descent):
     run_study_inline(study, tmp_path / "o", threads=1)
     sdir = next((tmp_path / "o" / "samples").iterdir())
     ch, meta = read_exr(sdir / "truth.exr")
-    grid = HazardMap.read(sdir / "fused.exr").grid
+    grid = read_hazard_map(sdir / "fused.exr").grid
     terrain = make_terrain(study.terrain)
     # brute force: the terrain cell under each fused cell centre, by its bounds
     x0, _, _, y1 = terrain.grid.bounds
@@ -106,12 +106,12 @@ def _same_site_under_perturbation(study, sdir):
     """No knife-edge: the study's site is found again with every H and B moved by 1e-4."""
     import numpy as np
 
-    from landsight.fusion.fuse import FusedMap
     from landsight.fusion.site import select_site
     from landsight.hazard.maps import HazardMap
+    from landsight.studies.mapfiles import read_fused_map
 
     rec = json.loads((sdir / "record.json").read_text())["metrics"]["site"]
-    fm = FusedMap.read(sdir / "fused.exr")
+    fm = read_fused_map(sdir / "fused.exr")
     sc, lander = study.site, study.lander.spec()
     rng = np.random.default_rng(0)
     for sign in (-1.0, 1.0):
@@ -127,7 +127,7 @@ def _same_site_under_perturbation(study, sdir):
 def test_study_truth_model_and_lander_preset(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
     from landsight.hazard.truth import ground_truth
-    from landsight.studies.pipeline import make_terrain
+    from landsight.studies.build import terrain as make_terrain
 
     doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["lidar"], truth="plane-fit",
@@ -154,7 +154,9 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_d
 
     from landsight.core.exr import read_exr
     from landsight.renderers.backend import set_thread_count
-    from landsight.studies.pipeline import _world_key, _WorldMemo, run_frame, sample_seed
+    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.step import run_step
+    from landsight.studies.world import WorldConfig, WorldMemo
     from landsight.studies.sweep import Sample
 
     doc = _one_frame(tiny_descent())
@@ -162,18 +164,18 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_d
     doc["sweep"] = {"sun.elevation_deg": [20.0, 50.0]}
     samples = expand_sweep(parse_study(doc))
     a, b = (s.config for s in samples)
-    assert _world_key(a) == _world_key(b)  # the sun's direction is not part of the world
-    assert _world_key(a) != _world_key(a.model_copy(update={"sensors": a.sensors.model_copy(
+    assert WorldConfig.of(a) == WorldConfig.of(b)  # the sun's direction is not part of the world
+    assert WorldConfig.of(a) != WorldConfig.of(a.model_copy(update={"sensors": a.sensors.model_copy(
         update={"camera": a.sensors.camera.model_copy(update={"albedo": 0.3})})}))
     set_thread_count(1)  # bit-identical renders need one thread (docs/rendering.md)
     try:
-        reused, fresh = _WorldMemo(), _WorldMemo()
+        reused, fresh = WorldMemo(), WorldMemo()
         reused.get(a)  # the world is built under the first sun, then moved to the second
         for name, memo in (("reused", reused), ("fresh", fresh)):
             out = tmp_path / name
             out.mkdir()
             s: Sample = samples[1]
-            run_frame(b, memo.get(b), sample_seed(0, s.index), out)
+            run_step(b, memo.get(b), sample_seed(0, s.index), out)
         ch_r, _ = read_exr(tmp_path / "reused" / "camera.exr")
         ch_f, _ = read_exr(tmp_path / "fresh" / "camera.exr")
         for name in ("R", "DN", "shadow", "range"):
@@ -200,7 +202,9 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny
 
     from landsight.core.exr import read_exr
     from landsight.renderers.backend import thread_count
-    from landsight.studies.pipeline import _WorldMemo, run_frame, sample_seed
+    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.step import run_step
+    from landsight.studies.world import WorldMemo
 
     doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["camera"], sun={"disc": True},
@@ -208,13 +212,13 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny
     samples = expand_sweep(parse_study(doc))
     first, last = samples[0], samples[-1]
     with thread_count(1):  # bit-identical renders need one thread
-        reused = _WorldMemo()
+        reused = WorldMemo()
         reused.get(first.config)
         outs = {}
-        for name, memo in (("reused", reused), ("fresh", _WorldMemo())):
+        for name, memo in (("reused", reused), ("fresh", WorldMemo())):
             outs[name] = tmp_path / name
             outs[name].mkdir()
-            run_frame(last.config, memo.get(last.config), sample_seed(0, last.index),
+            run_step(last.config, memo.get(last.config), sample_seed(0, last.index),
                       outs[name])
     a, _ = read_exr(outs["reused"] / "camera.exr")
     b, _ = read_exr(outs["fresh"] / "camera.exr")

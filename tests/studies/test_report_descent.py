@@ -142,8 +142,8 @@ def test_error_bars_per_suite_pool_the_final_maps(descent_dir):
 def _footprint_safe_brute_force(rec: dict, x_m: float, y_m: float) -> bool:
     """The contact truth of the terrain cell holding the site, found by a plain search."""
     from landsight.hazard.truth import ground_truth
+    from landsight.studies.build import terrain as make_terrain
     from landsight.studies.config import LanderConfig, TerrainConfig
-    from landsight.studies.pipeline import make_terrain
 
     cfg = rec["config"]
     assert cfg["truth"] == "contact"
@@ -222,17 +222,17 @@ def test_map_panels_of_a_final_step(descent_dir):
 def test_zoom_onto_the_known_part_of_a_mostly_unknown_map():
     """A final-step fused grid spans every sensor's grid, known or not (an all-UNKNOWN
     radar map covers the terrain): the panels zoom onto the known cells and markers."""
-    from landsight.studies import plots
-    from landsight.studies.report import _zoom_view
+    from landsight.studies.figures.maps import Marker
+    from landsight.studies.figures.windows import zoom_view
 
     g = GeoGrid.centered(100, 100, 1.0)  # 100 m x 100 m, x and y in -50..50
     unknown = np.ones(g.shape, bool)
     unknown[40:50, 55:65] = False  # known: x 5..15, y 0..10 (cell edges)
-    v = _zoom_view(g, unknown, [plots.Marker(-5.0, 5.0, kind="target")])
+    v = zoom_view(g, unknown, [Marker(-5.0, 5.0, kind="target")])
     xmin, xmax, ymin, ymax = v
     # square, around x -5..15 and y 0..10, with a 10 % margin on the larger side (20 m)
     assert xmax - xmin == pytest.approx(24.0) and ymax - ymin == pytest.approx(24.0)
     assert (xmin + xmax) / 2 == pytest.approx(5.0) and (ymin + ymax) / 2 == pytest.approx(5.0)
     unknown[:, 10:90] = False  # known over 80 % of the width and all the height: no zoom
-    assert _zoom_view(g, unknown, []) is None
-    assert _zoom_view(g, np.ones(g.shape, bool), []) is None  # nothing known: whole map
+    assert zoom_view(g, unknown, []) is None
+    assert zoom_view(g, np.ones(g.shape, bool), []) is None  # nothing known: whole map

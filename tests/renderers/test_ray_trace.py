@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from landsight.renderers.range_measurement import RANGE_MODES
 from landsight.scenes.grid import GeoGrid
 from landsight.scenes.pose import Attitude, Pose
 from landsight.scenes.surface import Surface
@@ -38,7 +39,7 @@ def test_face_normals_are_the_mesh_triangle_normals(variant):
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"face normal table is a JIT-variant path, not {variant}")
     from landsight.renderers.mesh import mesh_arrays
-    from landsight.renderers.rays import face_normals
+    from landsight.renderers.ray_trace import face_normals
 
     terrain = _wavy_terrain(24)
     ts = _scene(terrain)
@@ -53,11 +54,12 @@ def test_face_normals_are_the_mesh_triangle_normals(variant):
     assert face_normals(ts) is face_normals(ts)  # cached on the scene
 
 
-@pytest.mark.parametrize("reduction", ["first", "last", "strongest", "mean", "leading_edge"])
-def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, reduction):
+@pytest.mark.parametrize("range_mode", RANGE_MODES)
+def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, range_mode):
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"JIT kernel only, not {variant}")
-    from landsight.renderers.rays import _cast_jit, flash_tangents, subray_pattern
+    from landsight.renderers.beam_pattern import flash_tangents, subray_pattern
+    from landsight.renderers.ray_trace import _cast_jit
 
     rng = np.random.default_rng(3)
     terrain = _wavy_terrain()
@@ -66,7 +68,7 @@ def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, reductio
     off, w = subray_pattern(32, 0.02, lambda psi: np.exp(-2.0 * (psi / 0.02) ** 2))
     pose = Pose(1.0, -2.0, 40.0, Attitude(3.0, -2.0, 15.0))
     kw = dict(min_range_m=1.0, max_range_m=500.0, max_incidence_deg=60.0,
-              reduction=reduction, threshold_rel=0.3)
+              range_mode=range_mode, threshold_rel=0.3)
     fast = _cast_jit(ts, pose, tr, tu, off, w, **kw)
     ref = _cast_jit(ts, pose, tr, tu, off, w, use_face_normals=False, **kw)
     np.testing.assert_array_equal(fast.returned, ref.returned)
@@ -75,9 +77,10 @@ def test_face_normal_kernel_equals_mitsuba_surface_interaction(variant, reductio
     assert fast.returned.all()
 
 
-@pytest.mark.parametrize("reduction", ["first", "last", "strongest", "mean", "leading_edge"])
-def test_jit_kernel_matches_numpy_per_ray_model(variant, reduction):
-    from landsight.renderers.rays import _cast_numpy, cast_beams, flash_tangents, subray_pattern
+@pytest.mark.parametrize("range_mode", RANGE_MODES)
+def test_jit_kernel_matches_numpy_per_ray_model(variant, range_mode):
+    from landsight.renderers.beam_pattern import flash_tangents, subray_pattern
+    from landsight.renderers.ray_trace import _cast_numpy, cast_beams
 
     rng = np.random.default_rng(4)
     terrain = _wavy_terrain()
@@ -87,7 +90,7 @@ def test_jit_kernel_matches_numpy_per_ray_model(variant, reduction):
     off, w = subray_pattern(16, 0.01, lambda psi: np.exp(-2.0 * (psi / 0.01) ** 2))
     pose = Pose(0.5, 1.0, 30.0, Attitude(-4.0, 2.0, 30.0))
     kw = dict(min_range_m=1.0, max_range_m=500.0, max_incidence_deg=90.0,
-              reduction=reduction, threshold_rel=0.5)
+              range_mode=range_mode, threshold_rel=0.5)
     got = cast_beams(ts, pose, tr, tu, off, w, **kw)
     want = _cast_numpy(ts, pose, tr, tu, off, w, **kw)
     np.testing.assert_array_equal(got.returned, want.returned)
@@ -164,12 +167,8 @@ def test_sensor_frame_subrays_rotate_into_the_world_construction(variant):
     directions the numpy path builds in the world (Pose.directions + beam_bases)."""
     if not variant.startswith(("llvm", "cuda")):
         pytest.skip(f"device arrays of a JIT variant, not {variant}")
-    from landsight.renderers.rays import (
-        beam_bases,
-        flash_tangents,
-        sensor_subray_directions,
-        subray_pattern,
-    )
+    from landsight.renderers.beam_pattern import beam_bases, flash_tangents, subray_pattern
+    from landsight.renderers.ray_trace import sensor_subray_directions
 
     ts = _scene(_wavy_terrain(16))
     tr, tu = flash_tangents(5, 7, 30.0, 20.0)
@@ -190,4 +189,4 @@ def test_sensor_frame_subrays_rotate_into_the_world_construction(variant):
                                              float(np.sign(np.linalg.det(rot))))
     for k in range(2, 8):
         sensor_subray_directions(ts, tr, tu, subray_pattern(k, 0.02, np.cos)[0])
-    assert len(ts.extra["landsight.renderers.rays.sensor_subrays"]) <= 4
+    assert len(ts.extra["landsight.renderers.ray_trace.sensor_subrays"]) <= 4

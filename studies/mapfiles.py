@@ -1,0 +1,172 @@
+"""Map products as files: hazard and fused maps in EXR and PNG, elevation maps in GeoTIFF.
+
+The map types are plain arrays (:class:`landsight.hazard.maps.HazardMap`,
+:class:`landsight.fusion.fuse.FusedMap`, :class:`landsight.hazard.elevation_map.ElevationMap`);
+this module is where they become files and come back. The channels and headers are a
+user contract:
+
+hazard map (``*_hazard.exr``, ``hazard.exr``)
+    the value channel (``T`` unless told otherwise), ``unknown`` (1.0 where UNKNOWN) and
+    one float32 channel per layer; header: ``grid``, ``sensor``, ``metadata`` and
+    ``value_channel``.
+fused map (``fused.exr``)
+    exactly ``H``, ``B`` and ``unknown``; header: ``grid``, ``sensor = "fused"``,
+    ``value_channel = "H"``, ``sensors`` and ``metadata`` (so it reads as a hazard map
+    too, with value channel ``H``).
+previews (``*.png``)
+    :meth:`landsight.hazard.maps.HazardMap.preview` and
+    :meth:`landsight.fusion.fuse.FusedMap.preview`, 8-bit.
+elevation (``elevation.tif``, ``*_elevation.tif``)
+    float32 GeoTIFF, UNKNOWN cells as nodata (NaN).
+
+Every write is atomic (:mod:`landsight.core.atomic`).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from landsight.core.errors import InputError
+from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.core.geotiff import read_geotiff
+from landsight.core.png import write_png
+from landsight.fusion.fuse import FusedMap
+from landsight.hazard.elevation_map import ElevationMap
+from landsight.hazard.maps import HazardMap
+from landsight.scenes.dem import save_geotiff
+from landsight.scenes.grid import GeoGrid
+
+#: Channels of a fused-map EXR.
+FUSED_CHANNELS = ("H", "B", "unknown")
+
+
+# --- hazard maps ----------------------------------------------------------------------------
+def write_hazard_map(path: str | os.PathLike, hazard: HazardMap, value_channel: str = "T",
+                     compression: str = DEFAULT_COMPRESSION) -> Path:
+    """Write a hazard map as EXR: ``value_channel``, ``unknown`` and the layers; grid and
+    metadata in the header.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination ``.exr`` file; its folder must exist.
+    hazard : HazardMap
+    value_channel : str
+        Name of the hazard value channel (default ``"T"``).
+    compression : str
+        One of :data:`landsight.core.exr.COMPRESSIONS`.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    ch = {value_channel: hazard.value, "unknown": hazard.unknown.astype(np.float32)}
+    for k, layer in hazard.layers.items():
+        ch[k] = np.asarray(layer, dtype=np.float32)
+    meta = {"grid": hazard.grid.to_dict(), "sensor": hazard.sensor,
+            "metadata": hazard.metadata, "value_channel": value_channel}
+    return write_exr(path, ch, meta, compression=compression)
+
+
+def read_hazard_map(path: str | os.PathLike, value_channel: str | None = None) -> HazardMap:
+    """Read a map written by :func:`write_hazard_map` (or a fused map, as its ``H``).
+
+    Parameters
+    ----------
+    path : path-like
+    value_channel : str, optional
+        Channel of the hazard values (default: as recorded in the header, else ``"T"``);
+        every other channel but ``unknown`` becomes a layer.
+
+    Raises
+    ------
+    InputError
+        Not a readable EXR file, no landsight grid in its header, or no such channel.
+    """
+    ch, meta = read_exr(path)
+    if "grid" not in meta:
+        raise InputError(str(path), "EXR header has no landsight grid (not a hazard map)")
+    name = value_channel or meta.get("value_channel", "T")
+    if name not in ch:
+        raise InputError(str(path), f"has no channel {name!r} (channels: {sorted(ch)})")
+    unknown = ch.pop("unknown", np.zeros_like(ch[name])) > 0.5
+    value = ch.pop(name)
+    return HazardMap(value=value, unknown=unknown, grid=GeoGrid.from_dict(meta["grid"]),
+                     sensor=meta.get("sensor", "unknown"), layers=ch,
+                     metadata=meta.get("metadata", {}))
+
+
+def write_hazard_png(path: str | os.PathLike, hazard: HazardMap) -> Path:
+    """Write :meth:`landsight.hazard.maps.HazardMap.preview` (paper gray scale, UNKNOWN dim
+    red) as PNG."""
+    return write_png(path, hazard.preview())
+
+
+# --- fused maps -----------------------------------------------------------------------------
+def write_fused_map(path: str | os.PathLike, fused: FusedMap,
+                    compression: str = DEFAULT_COMPRESSION) -> Path:
+    """Write a fused map as EXR with channels exactly ``H``, ``B``, ``unknown``; grid and
+    metadata in the header (readable by :func:`read_hazard_map` too, value channel ``H``);
+    ``compression`` one of :data:`landsight.core.exr.COMPRESSIONS`."""
+    meta = {"grid": fused.grid.to_dict(), "sensor": "fused", "value_channel": "H",
+            "sensors": list(fused.sensors), "metadata": fused.metadata}
+    return write_exr(path, {"H": fused.hazard.value, "B": fused.certainty,
+                            "unknown": fused.unknown.astype(np.float32)}, meta,
+                     compression=compression)
+
+
+def read_fused_map(path: str | os.PathLike) -> FusedMap:
+    """Read a file written by :func:`write_fused_map` (no aligned maps or betas).
+
+    Raises
+    ------
+    InputError
+        Not a readable EXR file, or one without the fused channels or a grid.
+    """
+    ch, meta = read_exr(path)
+    missing = set(FUSED_CHANNELS) - set(ch)
+    if missing or "grid" not in meta:
+        raise InputError(str(path), f"not a fused map (missing {sorted(missing) or 'grid'})")
+    grid = GeoGrid.from_dict(meta["grid"])
+    hz = HazardMap(value=ch["H"], unknown=ch["unknown"] > 0.5, grid=grid, sensor="fused",
+                   metadata=meta.get("metadata", {}))
+    return FusedMap(hazard=hz, certainty=ch["B"], sensors=tuple(meta.get("sensors", ())),
+                    metadata=meta.get("metadata", {}))
+
+
+def write_fused_png(path: str | os.PathLike, fused: FusedMap) -> Path:
+    """Write :meth:`landsight.fusion.fuse.FusedMap.preview` (H and B side by side) as PNG."""
+    return write_png(path, fused.preview())
+
+
+# --- elevation maps -------------------------------------------------------------------------
+def write_elevation_map(path: str | os.PathLike, emap: ElevationMap, crs=None) -> Path:
+    """Write the elevation as a float32 GeoTIFF with UNKNOWN cells as nodata (NaN).
+
+    Through :func:`landsight.scenes.dem.save_geotiff`; ``crs`` as there (None for a local
+    frame). Point counts and the filled mask are not written.
+    """
+    return save_geotiff(path, emap.elevation_m, emap.grid, nodata_mask=emap.unknown, crs=crs)
+
+
+def read_elevation_map(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, GeoGrid]:
+    """Read an elevation GeoTIFF (:func:`write_elevation_map`).
+
+    Returns
+    -------
+    elevation_m : ndarray float32 (rows, cols)
+        0 under ``unknown``.
+    unknown : ndarray bool (rows, cols)
+        Nodata or non-finite cells.
+    grid : GeoGrid
+        From the file's transform.
+    """
+    band, transform = read_geotiff(path)
+    grid = GeoGrid.from_affine(transform, *band.shape)
+    unknown = np.ma.getmaskarray(band) | ~np.isfinite(band.filled(0))
+    elev = np.where(unknown, np.float32(0), band.filled(0)).astype(np.float32)
+    return elev, unknown, grid

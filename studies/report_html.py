@@ -1,0 +1,157 @@
+"""The report page: one self-contained HTML document of a study's figures.
+
+:func:`render_html` assembles the page: a table of the study parameters and provenance
+(which truth model and lander scored it, :func:`truth_description`), the sweep and the
+role of each swept key, the figures with their captions and file names, and the failed
+samples. Every figure is embedded as a base64 ``data:`` URI and the CSS is inline: no
+script and no external resource, so the page opens anywhere, offline.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from landsight.studies.figures.item import FigureItem
+from landsight.studies.manifest import flatten
+from landsight.studies.results import StudyResults, sweep_roles, to_float
+
+_CSS = """
+body{font-family:"DejaVu Sans",Helvetica,Arial,sans-serif;max-width:1200px;margin:24px auto;
+padding:0 16px;color:#1a1a1a;line-height:1.45}
+h1{font-size:1.6em;margin-bottom:0.2em}h2{font-size:1.25em;border-bottom:1px solid #ccc;
+padding-bottom:4px;margin-top:1.6em}h3{font-size:1.05em;margin:0.2em 0 0.4em}
+table{border-collapse:collapse;font-size:0.85em;margin:8px 0}
+td,th{border:1px solid #d0d0d0;padding:3px 8px;text-align:left;vertical-align:top}
+th{background:#f2f2f2}figure{margin:18px 0 28px;padding:0}
+figure img{max-width:100%;height:auto;border:1px solid #e0e0e0}
+figcaption{font-size:0.88em;color:#333;margin-top:6px;max-width:1000px}
+.files{font-family:monospace;font-size:0.85em;color:#555}
+.note{background:#fff4e5;border:1px solid #f0b56a;padding:10px 14px;border-radius:4px}
+.meta{color:#555;font-size:0.9em}code{font-size:0.92em}
+nav ul{columns:2;font-size:0.9em}details{margin:8px 0}summary{cursor:pointer}
+"""
+
+
+def _esc(v) -> str:
+    return html.escape(str(v), quote=True)
+
+
+def _kv_table(pairs: list[tuple[str, object]]) -> str:
+    body = "".join(f"<tr><th>{_esc(k)}</th><td>{_esc(v)}</td></tr>" for k, v in pairs)
+    return f"<table>{body}</table>"
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "NaN" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def _sample_table(res: StudyResults) -> str:
+    cols = [f"param.{k}" for k in res.params]
+    metric_cols = ["fused.missed_hazard_rate", "fused.false_alarm_rate", "fused.certainty",
+                   "site.found", "site.truly_safe", "site.divert_m"]
+    head = "".join(f"<th>{_esc(c)}</th>" for c in ["sample_id", *cols, *metric_cols, "seconds"])
+    body = []
+    for i, r in enumerate(res.records[:500]):
+        flat = flatten(r["metrics"])
+        cells = [r["sample_id"], *[res.params[k][i] for k in res.params],
+                 *[flat.get(c, "") for c in metric_cols], r.get("seconds", "")]
+        body.append("<tr>" + "".join(f"<td>{_esc(_fmt(c))}</td>" for c in cells) + "</tr>")
+    more = (f"<p class='meta'>first 500 of {len(res.records)} samples shown; all are in "
+            f"manifest.csv</p>" if len(res.records) > 500 else "")
+    return f"<table><tr>{head}</tr>{''.join(body)}</table>{more}"
+
+
+def _figure_html(item: FigureItem, root: Path) -> str:
+    files = [p for p in (item.png, item.csv) if p is not None]
+    rel = " · ".join(_esc(os.path.relpath(p, root)) for p in files)
+    parts = [f'<figure id="{_esc(item.key)}"><h3>{_esc(item.title)}</h3>']
+    if item.png is not None:
+        data = base64.b64encode(Path(item.png).read_bytes()).decode("ascii")
+        parts.append(f'<img alt="{_esc(item.title)}" src="data:image/png;base64,{data}">')
+    if item.note:
+        parts.append(f'<div class="note">{_esc(item.note)}</div>')
+    cap = _esc(item.caption)
+    if rel:
+        cap += f' <span class="files">[{rel}]</span>'
+    parts.append(f"<figcaption>{cap}</figcaption></figure>")
+    return "".join(parts)
+
+
+def truth_description(config: dict) -> str:
+    """Which truth model and lander scored a study (from its ``study.json`` config)."""
+    from landsight.studies.config import LanderConfig
+
+    # studies written before the contact truth have no "truth" key: they used the plane fit
+    model = config.get("truth", "plane-fit")
+    try:
+        lander = LanderConfig.model_validate(config.get("lander", {})).spec().describe()
+    except (ValueError, TypeError):  # an older lander section: show it as it is
+        lander = json.dumps(config.get("lander", {}), default=str)
+    swept = [k for k in (config.get("sweep") or {}) if k == "truth" or k.startswith("lander.")]
+    note = f" (swept: {', '.join(swept)})" if swept else ""
+    kind = ("lander contact (footpads, resting plane, belly clearance)" if model == "contact"
+            else "plane fit over the footprint (slope, largest obstacle)")
+    return f"{model}: {kind}; lander {lander}{note}"
+
+
+def render_html(res: StudyResults, figures: Sequence[FigureItem]) -> str:
+    """The report page (self-contained: inline CSS, images as data URIs, no script)."""
+    st = res.study
+    variants = sorted({str(r.get("variant")) for r in res.records})
+    commits = sorted({str(r.get("git_commit")) for r in res.records})
+    versions = st.get("versions") or (res.records[0].get("versions") or {})
+    n_total = len(st.get("samples", [])) or len(res.records) + len(res.failures)
+    roles = sweep_roles(res.params)
+    sweep = st.get("config", {}).get("sweep", {}) or {}
+    prov = [("study", st.get("name", "")),
+            ("ground truth", truth_description(st.get("config", {}))),
+            ("config hash", st.get("config_hash", "")),
+            ("schema version", st.get("schema_version", "")),
+            ("git commit (study)", st.get("git_commit")),
+            ("git commit (samples)", ", ".join(commits)),
+            ("Mitsuba variant", ", ".join(variants)),
+            ("samples", f"{len(res.records)} finished, {len(res.failures)} failed, "
+                        f"{n_total} in the study"),
+            ("sample time",
+             f"{sum(to_float(r.get('seconds')) for r in res.records):.1f} s in total"),
+            ("folder", str(res.root.resolve()))]
+    sweep_rows = [(k, json.dumps(v, default=str)) for k, v in sweep.items()]
+    role_rows = [("x axes", ", ".join(roles.x) or "none"),
+                 ("groups", ", ".join(roles.groups) or "none"),
+                 ("pooled replicates / constant", ", ".join(roles.replicates) or "none")]
+    base = st.get("config", {})
+    base_rows = [(k, _fmt(v)) for k, v in flatten({k: v for k, v in base.items()
+                                                   if k != "sweep"}).items()]
+    version_rows = [(k, v) for k, v in sorted(versions.items())]
+    nav = "".join(f'<li><a href="#{_esc(f.key)}">{_esc(f.title)}</a></li>' for f in figures)
+    fail_html = ""
+    if res.failures:
+        fail_html = "<h2>Failed samples</h2>" + _kv_table(
+            [(f.get("sample_id", "?"), f.get("error", "")) for f in res.failures[:100]])
+    body = "".join(_figure_html(f, res.root) for f in figures)
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        f"<title>landsight report: {_esc(st.get('name', ''))}</title>"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+        "<link rel=\"icon\" href=\"data:,\">"
+        f"<style>{_CSS}</style></head><body>"
+        f"<h1>landsight study report: {_esc(st.get('name', ''))}</h1>"
+        "<p class=\"meta\">Multi-sensor terrain classification for safe landing (Howard &amp; "
+        "Seraji 2004): sensor T-hazard maps, the fused F-hazard map and the selected site, "
+        "scored against the ground truth of the simulated terrain.</p>"
+        "<h2>Study and provenance</h2>" + _kv_table(prov)
+        + "<h3>Sweep</h3>" + (_kv_table(sweep_rows) if sweep_rows else "<p>no sweep</p>")
+        + _kv_table(role_rows)
+        + "<details><summary>Full study configuration</summary>" + _kv_table(base_rows)
+        + "</details><details><summary>Package versions</summary>" + _kv_table(version_rows)
+        + "</details><details><summary>Samples</summary>" + _sample_table(res) + "</details>"
+        + f"<h2>Figures</h2><nav><ul>{nav}</ul></nav>" + body + fail_html
+        + "</body></html>\n")

@@ -1,0 +1,155 @@
+"""One imaging step of a sample (paper Fig. 1): every sensor of the suite images the
+world, the maps are fused, a site is chosen, and all of it is scored against the truth.
+
+Only what the spacecraft would know places and fuses the maps (poses, intrinsics, its
+own ranges); ground truth is resampled onto the fused grid for scoring only.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from landsight.core.rng import part_seed, rng_stream
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.pose import Attitude, Pose
+from landsight.scenes.terrain import Terrain
+from landsight.studies.config import StudyConfig
+
+if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
+    pass
+from landsight.studies.sensing import SENSORS
+from landsight.studies.world import World
+
+
+def _labels_on_grid(terrain: Terrain, grid: GeoGrid) -> np.ndarray:
+    """Terrain label (scenes.terrain) at each cell centre of ``grid``, as uint32:
+    labels >= 0 as they are, nodata and outside the terrain as 2**32 - 1."""
+    xs, ys = grid.meshgrid()
+    r, c = terrain.grid.rc_of(xs, ys)
+    inside = (r >= 0) & (r < terrain.grid.rows) & (c >= 0) & (c < terrain.grid.cols)
+    lab = np.full(grid.shape, -1, np.int64)
+    lab[inside] = terrain.labels[r[inside], c[inside]]
+    return np.where(lab < 0, np.iinfo(np.uint32).max, lab).astype(np.uint32)
+
+
+def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
+    """Share of the camera's valid pixels in each cell whose hit point is in shadow
+    (ground truth from the renderer; NaN where the camera saw nothing)."""
+    from landsight.hazard.elevation_map import grid_points
+
+    # world x, y of the valid pixels only, one channel at a time (selecting whole
+    # (H, W, 3) rows with the mask costs 15 times more)
+    v = frame.valid
+    off = frame.scene_frame.offset
+    x = frame.position_m[..., 0][v] + off[0]
+    y = frame.position_m[..., 1][v] + off[1]
+    m = grid_points(x, y, frame.shadow[v].astype(np.float64), grid, reducer="mean")
+    return np.where(m.unknown, np.nan, m.elevation_m)
+
+
+def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
+    """Spacecraft above the terrain's median elevation, with optional attitude jitter."""
+    sc = config.spacecraft
+    ground_z = float(np.median(terrain.elevation_m[terrain.valid_mask]))
+    jitter = np.zeros(3)
+    if sc.attitude_jitter_deg > 0:
+        jitter = rng_stream(seed, "spacecraft.attitude_jitter").normal(
+            0.0, sc.attitude_jitter_deg, 3)
+    att = Attitude(sc.roll_deg + jitter[0], sc.pitch_deg + jitter[1], sc.yaw_deg + jitter[2])
+    return Pose(sc.x_m, sc.y_m, ground_z + sc.altitude_m, att)
+
+
+def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
+    """One imaging step: every sensor of the suite images the terrain, maps are fused, a
+    site is chosen and everything is scored against the truth. Products go into ``out``.
+
+    Returns
+    -------
+    dict
+        The step's metrics (per sensor, fused, shadow, site; see the record schema).
+    """
+    from landsight.core.exr import write_exr
+    from landsight.fusion.pipeline import fuse_sensors
+    from landsight.fusion.resample import resample_map
+    from landsight.fusion.site import NoSiteError, select_site, select_site_paper
+    from landsight.hazard.maps import HazardMap
+    from landsight.hazard.truth import TRUTH_LAYERS
+    from landsight.studies.mapfiles import write_fused_map, write_fused_png
+    from landsight.studies.metrics import cell_metrics, shadow_misclassification, site_truly_safe
+
+    terrain, lander, truth = world.terrain, world.lander, world.truth
+    sc_pose = spacecraft_pose(config, terrain, seed)
+    inputs, frame = [], None
+    for k, name in enumerate(config.suite):
+        # the camera renders with the sample's seed itself, every other sensor with a
+        # stream of its own (so the numbers of earlier versions stay as they were)
+        sensor_seed = seed if name == "camera" else part_seed(seed, "suite.sensor", k + 1)
+        sensed = SENSORS[name](config, world, sc_pose, sensor_seed, out)
+        inputs.append(sensed.input)
+        frame = sensed.camera_frame if sensed.camera_frame is not None else frame
+    fc = config.fusion
+    fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
+                         methods=fc.resample, cell_size_m=fc.cell_size_m)
+    write_fused_map(out / "fused.exr", fused, compression=config.output.exr_compression)
+    write_fused_png(out / "fused.png", fused)
+
+    # --- ground truth on the fused grid: from the terrain itself, for scoring only --------
+    g = fused.grid
+    t_bin = resample_map(truth.binary, g, "nearest")
+    t_grad = resample_map(truth.graded, g, "nearest")
+    truth_known = ~t_bin.unknown
+    true_safe = truth_known & (t_bin.value > 127.5)
+    truth_ch = {"T": t_grad.value, "safe": true_safe.astype(np.float32),
+                **{name: t_bin.layers[name] for name in TRUTH_LAYERS[truth.model]},
+                "unknown": (~truth_known).astype(np.float32),
+                "label": _labels_on_grid(terrain, g)}
+    shadow = None
+    if frame is not None:
+        shadow = _shadow_on_grid(frame, g)
+        truth_ch["shadow"] = shadow.astype(np.float32)
+    write_exr(out / "truth.exr", truth_ch, {"grid": g.to_dict(), "sensor": "truth",
+                                            "truth_model": truth.model,
+                                            "lander": lander.to_dict()},
+              compression=config.output.exr_compression)
+
+    # --- metrics --------------------------------------------------------------------------
+    metrics: dict = {}
+    maps: dict[str, HazardMap] = dict(zip(fused.sensors, fused.aligned, strict=True))
+    maps["fused"] = fused.hazard
+    betas = dict(zip(fused.sensors, fused.betas, strict=True))
+    for name, m in maps.items():
+        entry = cell_metrics(m.value, m.unknown, true_safe, t_grad.value, truth_known)
+        known = ~m.unknown
+        b = fused.certainty if name == "fused" else betas[name]
+        entry["certainty"] = float(b[known].mean()) if known.any() else float("nan")
+        metrics[name] = entry
+    if shadow is not None:
+        in_shadow = np.nan_to_num(shadow, nan=0.0) >= 0.5
+        metrics["shadow"] = {
+            name: shadow_misclassification(maps[name].value, maps[name].unknown
+                                           | np.isnan(shadow), true_safe, in_shadow)
+            for name in ("camera", "fused")}
+    site = {"found": False, "meets_threshold": False, "hazard_class": None, "x_m": None,
+            "y_m": None, "hazard": None, "certainty": None, "divert_m": None,
+            "truly_safe": False, "reason": None}
+    sc = config.site
+    try:
+        if sc.rule == "paper":
+            sel = select_site_paper(fused.hazard, fused.certainty, sc.target_x_m,
+                                    sc.target_y_m)
+        else:
+            sel = select_site(fused.hazard, fused.certainty, sc.target_x_m, sc.target_y_m,
+                              footprint_m=lander.footprint_m, min_certainty=sc.min_certainty,
+                              max_divert_m=sc.max_divert_m, strict=sc.strict)
+        site.update(found=True, meets_threshold=sel.meets_threshold,
+                    hazard_class=sel.hazard_class, x_m=sel.x_m, y_m=sel.y_m,
+                    hazard=sel.hazard, certainty=sel.certainty, divert_m=sel.divert_m,
+                    truly_safe=site_truly_safe(truth, sel.x_m, sel.y_m),
+                    reason=sel.shortfall)
+    except NoSiteError as exc:
+        site["reason"] = f"{exc.reason}: {exc.message}"
+    metrics["site"] = site
+    return metrics

@@ -1,0 +1,101 @@
+"""The world a sample images: terrain, Mitsuba scene and ground truth, built once and
+shared by the samples that differ only in what does not change it.
+
+Samples of a sweep over sun, altitude, sensors or rules share one world: building the
+BVH and the ground truth once instead of per sample is most of a small sample's time.
+The cache is keyed by :class:`WorldConfig`, the part of the study config the world
+depends on (the sun's direction is not: :meth:`landsight.renderers.scene.TerrainScene.set_sun`
+moves it in place).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from pydantic import BaseModel, ConfigDict
+
+from landsight.scenes.terrain import Terrain
+from landsight.studies import build
+from landsight.studies.config import LanderConfig, StudyConfig, SunConfig, TerrainConfig
+
+if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
+    from landsight.hazard.lander import LanderSpec
+    from landsight.hazard.truth import TruthMaps
+    from landsight.renderers.scene import TerrainScene
+
+
+class WorldConfig(BaseModel):
+    """The part of a study config that the world depends on (compared by value).
+
+    The sun keeps its disc, distance, irradiance and sky; its direction is left out.
+    """
+
+    model_config = ConfigDict(frozen=True)
+
+    terrain: TerrainConfig
+    lander: LanderConfig
+    truth: str
+    sun: SunConfig
+    surface: dict
+
+    @classmethod
+    def of(cls, config: StudyConfig) -> WorldConfig:
+        cc = config.sensors.camera
+        surface = {k: getattr(cc, k) for k in ("reflectance", "reflectance_params",
+                                                "regolith_preset", "preset_albedo", "albedo")}
+        # a fixed direction: any sun direction gives the same world
+        sun = config.sun.model_copy(update={"elevation_deg": 90.0, "azimuth_deg": 0.0})
+        return cls(terrain=config.terrain, lander=config.lander, truth=config.truth, sun=sun,
+                   surface=surface)
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """What every imaging step of a sample shares: the world and its ground truth."""
+
+    terrain: Terrain
+    scene: TerrainScene
+    lander: LanderSpec
+    truth: TruthMaps
+
+
+def build_world(config: StudyConfig) -> World:
+    """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample."""
+    from landsight.hazard.truth import ground_truth
+    from landsight.renderers.scene import build_scene
+
+    terrain = build.terrain(config.terrain)
+    lander = config.lander.spec()
+    ts = build_scene(terrain, build.sun(config.sun), build.surface(config.sensors.camera))
+    return World(terrain=terrain, scene=ts, lander=lander,
+                 truth=ground_truth(terrain, lander, model=config.truth))
+
+
+class WorldMemo(threading.local):
+    """The last few worlds built by this thread, by :class:`WorldConfig`.
+
+    Thread-local, because a world's scene is changed in place (the sun), and bounded,
+    because a world holds a whole scene.
+    """
+
+    def __init__(self, size: int = 2) -> None:
+        self.size = size
+        self.items: list[tuple[WorldConfig, World]] = []
+
+    def get(self, config: StudyConfig) -> World:
+        key = WorldConfig.of(config)
+        hit = next((i for i, (k, _) in enumerate(self.items) if k == key), None)
+        if hit is None:
+            world = build_world(config)
+            del self.items[: max(0, len(self.items) - self.size + 1)]
+        else:
+            world = self.items.pop(hit)[1]
+            world.scene.set_sun(build.sun(config.sun))
+        self.items.append((key, world))
+        return world
+
+
+#: This process's worlds (one memo per thread).
+WORLDS = WorldMemo()

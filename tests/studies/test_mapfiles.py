@@ -1,0 +1,117 @@
+"""Map products as files: the EXR channels and headers, PNG previews and GeoTIFFs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landsight.core.errors import InputError
+from landsight.core.exr import read_exr
+from landsight.fusion.fuse import fuse_maps
+from landsight.hazard.elevation_map import ElevationMap
+from landsight.hazard.maps import UNKNOWN_BGR, HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.studies.mapfiles import (
+    read_elevation_map,
+    read_fused_map,
+    read_hazard_map,
+    write_elevation_map,
+    write_fused_map,
+    write_fused_png,
+    write_hazard_map,
+    write_hazard_png,
+)
+
+GRID = GeoGrid(10.0, 20.0, 0.5, 3, 4)
+
+
+def _hazard(sensor="lidar", seed=0):
+    rng = np.random.default_rng(seed)
+    unknown = np.zeros(GRID.shape, bool)
+    unknown[0, 1] = True
+    return HazardMap(rng.uniform(0, 255, GRID.shape), unknown, GRID, sensor,
+                     layers={"slope_deg": rng.uniform(0, 30, GRID.shape)},
+                     metadata={"altitude_m": 100.0, "pose": [1.0, 2.0]})
+
+
+def test_hazard_map_channels_header_and_round_trip(tmp_path):
+    hm = _hazard()
+    path = write_hazard_map(tmp_path / "lidar_hazard.exr", hm)
+    ch, meta = read_exr(path)
+    assert set(ch) == {"T", "unknown", "slope_deg"}
+    assert ch["unknown"].dtype == np.float32 and ch["unknown"][0, 1] == 1.0
+    assert meta == {"grid": GRID.to_dict(), "sensor": "lidar", "value_channel": "T",
+                    "metadata": {"altitude_m": 100.0, "pose": [1.0, 2.0]}}
+    back = read_hazard_map(path)
+    assert back.grid == GRID and back.sensor == "lidar" and back.metadata == hm.metadata
+    np.testing.assert_array_equal(back.value, hm.value)
+    np.testing.assert_array_equal(back.unknown, hm.unknown)
+    np.testing.assert_array_equal(back.layers["slope_deg"], hm.layers["slope_deg"].astype(
+        np.float32))
+    # another value channel and compression: recorded, and read back by default
+    other = write_hazard_map(tmp_path / "t2.exr", hm, value_channel="T2", compression="zstd")
+    assert set(read_exr(other)[0]) == {"T2", "unknown", "slope_deg"}
+    np.testing.assert_array_equal(read_hazard_map(other).value, hm.value)
+    with pytest.raises(InputError, match="has no channel 'X'"):
+        read_hazard_map(path, value_channel="X")
+
+
+def test_fused_map_channels_and_round_trip(tmp_path):
+    fm = fuse_maps([_hazard("camera", 1), _hazard("lidar", 2)], [1.0, 0.5],
+                   metadata={"altitude_m": 100.0})
+    path = write_fused_map(tmp_path / "fused.exr", fm)
+    ch, meta = read_exr(path)
+    assert set(ch) == {"H", "B", "unknown"}
+    assert meta["sensor"] == "fused" and meta["value_channel"] == "H"
+    assert meta["sensors"] == ["camera", "lidar"] and meta["grid"] == GRID.to_dict()
+    back = read_fused_map(path)
+    np.testing.assert_array_equal(back.hazard.value, fm.hazard.value)
+    np.testing.assert_array_equal(back.certainty, fm.certainty)
+    np.testing.assert_array_equal(back.unknown, fm.unknown)
+    assert back.sensors == ("camera", "lidar") and back.metadata == fm.metadata
+    assert back.aligned == () and back.betas == ()
+    # a fused map reads as a hazard map too, its value channel H, its certainty a layer
+    as_hazard = read_hazard_map(path)
+    np.testing.assert_array_equal(as_hazard.value, fm.hazard.value)
+    assert as_hazard.sensor == "fused" and set(as_hazard.layers) == {"B"}
+    with pytest.raises(InputError, match="not a fused map \\(missing \\['B', 'H'\\]\\)"):
+        read_fused_map(write_hazard_map(tmp_path / "h.exr", _hazard()))
+
+
+def test_pngs_are_the_previews(tmp_path):
+    import cv2
+
+    hm = _hazard()
+    img = cv2.imread(str(write_hazard_png(tmp_path / "hazard.png", hm)))
+    np.testing.assert_array_equal(img, hm.preview())
+    assert img[0, 1].tolist() == list(UNKNOWN_BGR)
+    fm = fuse_maps([hm], [1.0])
+    np.testing.assert_array_equal(cv2.imread(str(write_fused_png(tmp_path / "f.png", fm))),
+                                  fm.preview())
+
+
+def test_elevation_geotiff_round_trip(tmp_path):
+    import rasterio
+
+    grid = GeoGrid(1000.0, 2000.0, 2.0, 6, 7)
+    rng = np.random.default_rng(0)
+    elev = rng.normal(100, 5, grid.shape).astype(np.float32)
+    unknown = rng.random(grid.shape) < 0.3
+    emap = ElevationMap(elevation_m=elev, unknown=unknown,
+                        filled=np.zeros(grid.shape, bool),
+                        count=(~unknown).astype(np.int32), grid=grid)
+    path = write_elevation_map(tmp_path / "elevation.tif", emap)
+    z, unk, g = read_elevation_map(path)
+    assert g == grid and z.dtype == np.float32
+    np.testing.assert_array_equal(unk, unknown)
+    np.testing.assert_array_equal(z[~unknown], elev[~unknown])
+    assert (z[unknown] == 0).all()
+    with rasterio.open(path) as src:
+        assert src.transform.c == 1000.0 and src.transform.f == 2000.0
+        assert src.transform.a == 2.0 and src.transform.e == -2.0
+        assert np.isnan(src.read(1)[unknown]).all() and src.crs is None
+    utm = write_elevation_map(tmp_path / "utm.tif", emap, crs="EPSG:32633")
+    with rasterio.open(utm) as src:
+        assert src.crs.to_epsg() == 32633
+    with pytest.raises(InputError, match="file does not exist"):
+        read_elevation_map(tmp_path / "none.tif")
