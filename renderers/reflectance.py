@@ -3,9 +3,10 @@
 :class:`landsight.scenes.surface.Surface` names its model (``reflectance``); this module maps the
 name to a factory that returns the Mitsuba BSDF description. ``"lambert"`` is
 Mitsuba's ``diffuse``; the regolith models (``"lommel-seeliger"``, ``"lunar-lambert"``,
-``"hapke"``) are Python ``mi.BSDF`` plugins of :mod:`landsight.renderers.regolith`, in the
-registry from the start; :func:`register_reflectance` adds any further model. Every model
-takes its albedo texture from :mod:`landsight.renderers.albedo`.
+``"hapke"``, the laws of :mod:`landsight.renderers.regolith`) are Python ``mi.BSDF``
+plugins (:mod:`landsight.renderers.regolith_bsdf`), in the registry from the start;
+:func:`register_reflectance` adds any further model. Every model takes its albedo texture
+from :mod:`landsight.renderers.albedo`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Callable
 
 from landsight.core.errors import InputError
 from landsight.renderers.albedo import albedo_texture
-from landsight.renderers.regolith import hapke_bsdf, lommel_seeliger_bsdf, lunar_lambert_bsdf
+from landsight.renderers.regolith_bsdf import hapke_bsdf, lommel_seeliger_bsdf, lunar_lambert_bsdf
 from landsight.scenes.surface import Surface
 
 #: A factory turns a Surface into a Mitsuba BSDF dictionary (for ``mi.load_dict``).

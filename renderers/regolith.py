@@ -1,11 +1,11 @@
-"""Regolith reflectance: Lommel-Seeliger, lunar-Lambert (McEwen) and Hapke as Mitsuba BSDFs.
+"""Regolith reflectance: the Lommel-Seeliger, lunar-Lambert (McEwen) and Hapke laws.
 
 The camera of Howard & Seraji (2004, section II-C) reads terrain roughness from image
 intensity, so how the ground scatters light at low sun sets what the camera T-hazard
 map sees. Lambert (Mitsuba ``diffuse``) is the skeleton's default; this module adds the
-three planetary photometric models, registered by name in :mod:`landsight.renderers.reflectance`
-(``Surface.reflectance`` = ``"lommel-seeliger"``, ``"lunar-lambert"``, ``"hapke"``); their
-albedo texture is :func:`landsight.renderers.albedo.albedo_texture`.
+three planetary photometric models - their formulas, parameters, body presets and
+checks - registered by name in :mod:`landsight.renderers.reflectance`
+(``Surface.reflectance`` = ``"lommel-seeliger"``, ``"lunar-lambert"``, ``"hapke"``).
 
 Notation: ``mu0 = cos i`` (i: incidence, angle normal - direction to the sun),
 ``mu = cos e`` (e: emission, angle normal - direction to the viewer), ``g`` the phase
@@ -38,22 +38,13 @@ surface under a sun of irradiance ``E`` (on a plane facing the sun) has radiance
   the azimuth between the planes of incidence and emission. Porosity (``K``) and the
   coherent-backscatter surge are left out (K = 1), a project choice.
 
-Sampling: the plugins sample a mixture of the cosine-weighted hemisphere (weight
-``1 - UNIFORM_FRACTION``) and the uniform hemisphere (``UNIFORM_FRACTION``). Cosine
-sampling alone gives Lommel-Seeliger-like laws sample weights ``f mu / pdf ~ 1 /
-(mu0 + mu)`` that blow up when the light grazes and the sampled direction does too; the
-uniform part keeps every weight below ``f_max mu 2 pi / UNIFORM_FRACTION``, bounded at
-grazing angles (tested). The sun is a delta light sampled by the emitter, so camera
-images with the ``direct`` integrator are noise-free on flat lit ground whatever the
-sampling; it matters for the sky term and for the ``path`` integrator.
-
-Performance: the BSDFs are Python ``mi.BSDF`` subclasses; in llvm/cuda variants they are
-traced into the render kernel (no cost beyond the arithmetic), in scalar variants they
-run per ray in Python, about 40x slower (docs/rendering.md).
+The Mitsuba plugins of these models (their sampling and cost) are
+:mod:`landsight.renderers.regolith_bsdf`.
 
 The same formulas are exposed for numpy arrays (:func:`lommel_seeliger_brdf`,
 :func:`lunar_lambert_brdf`, :func:`hapke_brdf`) for analysis without Mitsuba; they share
-one implementation with the plugins.
+one implementation (:func:`lunar_lambert_f`, :func:`hapke_f` over :func:`numpy_ops` or
+:func:`drjit_ops`) with the plugins.
 """
 
 from __future__ import annotations
@@ -64,15 +55,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
-from landsight.renderers.albedo import albedo_texture
-from landsight.renderers.backend import current_variant, mitsuba
 from landsight.scenes.surface import Surface
-
-#: Probability of drawing a uniform-hemisphere direction in the sampling mixture.
-UNIFORM_FRACTION = 0.5
-#: Mitsuba plugin names, per reflectance model name.
-PLUGIN_NAMES = {"lommel-seeliger": "landsight_lommel_seeliger",
-                "lunar-lambert": "landsight_lunar_lambert", "hapke": "landsight_hapke"}
 
 
 # --- parameters ---------------------------------------------------------------------------
@@ -280,14 +263,16 @@ def _check_albedo_bound(surface: Surface, bound: float, model: str) -> None:
 
 
 # --- the formulas, written once for numpy and drjit ---------------------------------------
-def _numpy_ops() -> SimpleNamespace:
+def numpy_ops() -> SimpleNamespace:
+    """The array operations of the formulas, for numpy arrays."""
     return SimpleNamespace(
         select=np.where, sqrt=lambda x: np.sqrt(np.maximum(x, 0.0)), exp=np.exp, log=np.log,
         tan=np.tan, cos=np.cos, sin=np.sin, acos=lambda x: np.arccos(np.clip(x, -1.0, 1.0)),
         maximum=np.maximum, minimum=np.minimum, pi=np.pi)
 
 
-def _drjit_ops() -> SimpleNamespace:
+def drjit_ops() -> SimpleNamespace:
+    """The array operations of the formulas, for Dr.Jit arrays (inside a kernel)."""
     import drjit as dr
 
     return SimpleNamespace(
@@ -295,7 +280,7 @@ def _drjit_ops() -> SimpleNamespace:
         sin=dr.sin, acos=dr.safe_acos, maximum=dr.maximum, minimum=dr.minimum, pi=np.pi)
 
 
-def _lunar_lambert(ops, mu0, mu, cos_g, albedo, p: LunarLambertParams):
+def lunar_lambert_f(ops, mu0, mu, cos_g, albedo, p: LunarLambertParams):
     """Lunar-Lambert BRDF (sr^-1), 0 where the sun or the viewer is below the surface."""
     g_deg = ops.acos(cos_g) * (180.0 / np.pi)
     limb = ops.minimum(ops.maximum(p.L + g_deg * (p.L1 + g_deg * (p.L2 + g_deg * p.L3)), 0.0),
@@ -312,7 +297,7 @@ def _h_function(ops, x, w):
     return 1.0 / (1.0 - w * x * (r0 + (1.0 - 2.0 * r0 * x) * 0.5 * ops.log((1.0 + x) / x)))
 
 
-def _hapke(ops, mu0, mu, cos_g, w, p: HapkeParams):
+def hapke_f(ops, mu0, mu, cos_g, w, p: HapkeParams):
     """Hapke BRDF (sr^-1) with roughness; 0 where the sun or the viewer is below."""
     b, c = p.phase_b_c
     tb = float(np.tan(np.radians(p.theta_bar_deg)))
@@ -370,14 +355,14 @@ def _angles(i_deg, e_deg, g_deg):
 def lommel_seeliger_brdf(i_deg, e_deg, g_deg, albedo: float = 0.25) -> np.ndarray:
     """Lommel-Seeliger BRDF, sr^-1 (numpy, broadcasting; see the module docstring)."""
     mu0, mu, cos_g = _angles(i_deg, e_deg, g_deg)
-    return _lunar_lambert(_numpy_ops(), mu0, mu, cos_g, albedo, LunarLambertParams(L=1.0))
+    return lunar_lambert_f(numpy_ops(), mu0, mu, cos_g, albedo, LunarLambertParams(L=1.0))
 
 
 def lunar_lambert_brdf(i_deg, e_deg, g_deg, albedo: float = 0.25,
                        params: LunarLambertParams | None = None) -> np.ndarray:
     """Lunar-Lambert BRDF, sr^-1 (numpy, broadcasting)."""
     mu0, mu, cos_g = _angles(i_deg, e_deg, g_deg)
-    return _lunar_lambert(_numpy_ops(), mu0, mu, cos_g, albedo, params or LunarLambertParams())
+    return lunar_lambert_f(numpy_ops(), mu0, mu, cos_g, albedo, params or LunarLambertParams())
 
 
 def hapke_brdf(i_deg, e_deg, g_deg, w: float = 0.6,
@@ -385,122 +370,4 @@ def hapke_brdf(i_deg, e_deg, g_deg, w: float = 0.6,
     """Hapke BRDF, sr^-1 (numpy, broadcasting); ``g`` must be reachable from ``i, e``."""
     mu0, mu, cos_g = _angles(i_deg, e_deg, g_deg)
     with np.errstate(over="ignore", divide="ignore"):
-        return _hapke(_numpy_ops(), mu0, mu, cos_g, w, params or HapkeParams())
-
-
-# --- the Mitsuba plugins --------------------------------------------------------------------
-_registered: set[tuple[str, str]] = set()
-
-
-def _make_plugin_class(mi, dr):
-    """The one Python BSDF class of this module, built against the current variant."""
-
-    class RegolithBSDF(mi.BSDF):
-        """Lommel-Seeliger / lunar-Lambert / Hapke, chosen by the ``model`` property."""
-
-        def __init__(self, props):
-            mi.BSDF.__init__(self, props)
-            self.m_model = str(props.get("model"))
-            self.m_albedo = props.get_texture("albedo")
-            if self.m_model == "hapke":
-                self.m_params = HapkeParams(phase=str(props.get("phase")), b=props.get("b"),
-                                            c=props.get("c"), xi=props.get("xi"),
-                                            theta_bar_deg=props.get("theta_bar_deg"),
-                                            B0=props.get("B0"), h=props.get("h"))
-            else:
-                self.m_params = LunarLambertParams(props.get("L"), props.get("L1"),
-                                                   props.get("L2"), props.get("L3"))
-            self.m_flags = mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide
-            self.m_components = [self.m_flags]
-            self.m_ops = _drjit_ops()
-
-        def _value(self, si, wo, active):
-            """BRDF times cos(theta_o) (what Mitsuba's eval returns), as Color3f."""
-            mu0 = mi.Frame3f.cos_theta(wo)
-            mu = mi.Frame3f.cos_theta(si.wi)
-            cos_g = dr.clip(dr.dot(si.wi, wo), -1.0, 1.0)
-            a = self.m_albedo.eval(si, active)
-            alb = (a[0] + a[1] + a[2]) * (1.0 / 3.0)  # the albedo maps are gray
-            if self.m_model == "hapke":
-                f = _hapke(self.m_ops, mu0, mu, cos_g, dr.clip(alb, 0.0, 1.0), self.m_params)
-            else:
-                f = _lunar_lambert(self.m_ops, mu0, mu, cos_g, alb, self.m_params)
-            v = dr.select(active & (mu0 > 0) & (mu > 0), f * mu0, 0.0)
-            return mi.Color3f(v)
-
-        @staticmethod
-        def _pdf(wo):
-            cos_t = mi.Frame3f.cos_theta(wo)
-            pdf = ((1.0 - UNIFORM_FRACTION) * dr.maximum(cos_t, 0.0) / dr.pi
-                   + UNIFORM_FRACTION / (2.0 * dr.pi))
-            return dr.select(cos_t > 0, pdf, 0.0)
-
-        def sample(self, ctx, si, sample1, sample2, active=True):
-            uniform = sample1 < UNIFORM_FRACTION
-            wo = dr.select(uniform, mi.warp.square_to_uniform_hemisphere(sample2),
-                           mi.warp.square_to_cosine_hemisphere(sample2))
-            bs = dr.zeros(mi.BSDFSample3f)
-            bs.wo = wo
-            bs.pdf = self._pdf(wo)
-            bs.eta = 1.0
-            bs.sampled_type = mi.UInt32(+mi.BSDFFlags.DiffuseReflection)
-            bs.sampled_component = mi.UInt32(0)
-            ok = active & (mi.Frame3f.cos_theta(si.wi) > 0) & (bs.pdf > 0)
-            value = self._value(si, wo, ok)
-            return bs, dr.select(ok, value / dr.maximum(bs.pdf, 1e-12), 0.0)
-
-        def eval(self, ctx, si, wo, active=True):
-            return self._value(si, wo, active)
-
-        def pdf(self, ctx, si, wo, active=True):
-            return dr.select(active & (mi.Frame3f.cos_theta(si.wi) > 0), self._pdf(wo), 0.0)
-
-        def eval_pdf(self, ctx, si, wo, active=True):
-            return self.eval(ctx, si, wo, active), self.pdf(ctx, si, wo, active)
-
-        def to_string(self):
-            return f"RegolithBSDF[model={self.m_model}, params={self.m_params}]"
-
-    return RegolithBSDF
-
-
-def ensure_registered() -> str:
-    """Register the regolith plugins for the current Mitsuba variant (idempotent)."""
-    import drjit as dr
-
-    mi = mitsuba()
-    variant = current_variant()
-    cls = None
-    for plugin in PLUGIN_NAMES.values():
-        if (variant, plugin) not in _registered:
-            cls = cls or _make_plugin_class(mi, dr)
-            mi.register_bsdf(plugin, lambda props, cls=cls: cls(props))
-            _registered.add((variant, plugin))
-    return variant
-
-
-def _common(surface: Surface, model: str) -> dict:
-    ensure_registered()
-    return {"type": PLUGIN_NAMES[model], "model": model, "albedo": albedo_texture(surface)}
-
-
-def lommel_seeliger_bsdf(surface: Surface) -> dict:
-    """Mitsuba description of a Lommel-Seeliger surface (normal albedo = ``albedo``)."""
-    check_surface(surface)
-    return {**_common(surface, "lommel-seeliger"), "L": 1.0, "L1": 0.0, "L2": 0.0, "L3": 0.0}
-
-
-def lunar_lambert_bsdf(surface: Surface) -> dict:
-    """Mitsuba description of a lunar-Lambert surface (``params``: L, L1, L2, L3)."""
-    p = lunar_lambert_params(surface)
-    return {**_common(surface, "lunar-lambert"), "L": p.L, "L1": float(p.L1),
-            "L2": float(p.L2), "L3": float(p.L3)}
-
-
-def hapke_bsdf(surface: Surface) -> dict:
-    """Mitsuba description of a Hapke surface (w = ``albedo``; ``params`` as HapkeParams)."""
-    p = hapke_params(surface)
-    return {**_common(surface, "hapke"), "phase": p.phase, "b": float(p.b), "c": float(p.c),
-            "xi": float(p.xi), "theta_bar_deg": float(p.theta_bar_deg), "B0": float(p.B0),
-            "h": float(p.h)}
-
+        return hapke_f(numpy_ops(), mu0, mu, cos_g, w, params or HapkeParams())

@@ -53,6 +53,11 @@ def _choices(root: type[BaseModel], loc: Sequence) -> tuple | None:
     return None
 
 
+def _number(v: float) -> str:
+    """``16384``, ``4294967296``, ``0.5``: whole numbers in full, others as ``%g``."""
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e16 else f"{v:g}"
+
+
 def allowed_interval(root: type[BaseModel], loc: Sequence) -> str | None:
     """The interval a numeric field allows, as ``[1, 16384]`` or ``(0, 90]``, from the
     bounds its model declares; None for a field without bounds."""
@@ -74,8 +79,8 @@ def allowed_interval(root: type[BaseModel], loc: Sequence) -> str | None:
             hi, hi_br = m.lt, ")"
     if lo is None and hi is None:
         return None
-    lo_text = "-inf" if lo is None else f"{lo:g}"
-    hi_text = "inf" if hi is None else f"{hi:g}"
+    lo_text = "-inf" if lo is None else _number(lo)
+    hi_text = "inf" if hi is None else _number(hi)
     return f"{lo_br}{lo_text}, {hi_text}{hi_br}"
 
 

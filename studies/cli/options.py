@@ -87,42 +87,21 @@ def add_lander_options(parser, headings: bool = True) -> None:
 
 
 def lander_from_args(args):
-    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe."""
-    from landsight.hazard.lander import LanderSpec, load_lander
+    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe: they
+    fill the study's ``lander`` section, whose checks are the LanderSpec's own."""
+    from landsight.studies.cli.sections import fill
+    from landsight.studies.config import LanderConfig
 
-    fields = {}
-    if args.plate_diameter is not None:
-        fields["footprint_m"] = number(args.plate_diameter, "--plate-diameter", 0.0, 1e4,
-                                       low_inclusive=False)
-    if args.pads is not None:
-        fields["pad_count"] = integer(args.pads, "--pads", 3, 12)
-    if args.pad_diameter is not None:
-        fields["pad_diameter_m"] = number(args.pad_diameter, "--pad-diameter", 0.0, 1e4,
-                                          low_inclusive=False)
-    if args.clearance is not None:
-        fields["obstacle_limit_m"] = number(args.clearance, "--clearance", 0.0, 1e3,
-                                            low_inclusive=False)
-    if args.tilt_limit is not None:
-        fields["slope_limit_deg"] = number(args.tilt_limit, "--tilt-limit", 0.0, 90.0,
-                                           low_inclusive=False, high_inclusive=False)
-    if getattr(args, "yaws", None) is not None:
-        fields["yaw_samples"] = integer(args.yaws, "--yaws", 1, 360)
-    if getattr(args, "yaw", None) is not None:
-        fields["yaw_deg"] = number(args.yaw, "--yaw", -360.0, 360.0)
-    option_of = {"footprint_m": "--plate-diameter", "pad_count": "--pads",
-                 "pad_diameter_m": "--pad-diameter", "obstacle_limit_m": "--clearance",
-                 "slope_limit_deg": "--tilt-limit", "yaw_samples": "--yaws", "yaw_deg": "--yaw"}
-    try:
-        if args.lander is not None:
-            return load_lander(args.lander, **fields)
-        return LanderSpec(**fields)
-    except InputError as exc:
-        field = exc.field.removeprefix("lander.")
-        if field in option_of:
-            raise InputError(option_of[field], exc.message) from None
-        if field == "lander":
-            raise InputError("--lander", exc.message) from None
-        raise
+    return fill(LanderConfig, {
+        "preset": ("--lander", args.lander),
+        "footprint_m": ("--plate-diameter", args.plate_diameter),
+        "pad_count": ("--pads", args.pads),
+        "pad_diameter_m": ("--pad-diameter", args.pad_diameter),
+        "obstacle_limit_m": ("--clearance", args.clearance),
+        "slope_limit_deg": ("--tilt-limit", args.tilt_limit),
+        "yaw_samples": ("--yaws", getattr(args, "yaws", None)),
+        "yaw_deg": ("--yaw", getattr(args, "yaw", None)),
+    }).spec()
 
 
 #: Bytes per terrain cell of a built scene (DEM, labels, mesh vertices and faces, BVH):

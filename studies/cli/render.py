@@ -38,7 +38,12 @@ from landsight.scenes.surface import REFLECTANCE_MODELS, Surface
 from landsight.scenes.terrain import Terrain
 from landsight.studies import build
 from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, add_terrain_options, integer
-from landsight.studies.cli.sections import fill, option_value, terrain_section
+from landsight.studies.cli.sections import (
+    add_config_option,
+    fill,
+    option_value,
+    terrain_section,
+)
 from landsight.studies.cli.sections import load_terrain as terrain_from
 from landsight.studies.config import CameraConfig, SpacecraftConfig, SunConfig, TerrainConfig
 
@@ -102,6 +107,35 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                    help="render worker threads, >= 1")
 
 
+#: Detector, exposure and optics options of ``render``: (option, sensors.camera key, help,
+#: metavar); the range and default in the help are the config's.
+DETECTOR_OPTIONS = (
+    ("--gain-e-per-dn", "gain_e_per_dn", "conversion gain, electrons per DN", "E"),
+    ("--read-noise-e", "read_noise_e", "read noise, electrons RMS", "E"),
+    ("--dark-current-e-s", "dark_current_e_s", "dark current, electrons/s", "E_S"),
+    ("--full-well-e", "full_well_e", "full-well capacity, electrons", "E"),
+    ("--prnu", "prnu", "photo-response non-uniformity, relative std", "F"),
+    ("--dsnu-e-s", "dsnu_e_s", "dark-signal non-uniformity, e-/s std", "E_S"),
+    ("--fpn-seed", "fpn_seed", "seed of the fixed-pattern maps", "N"),
+    ("--exposure", "exposure", "", ""),
+    ("--auto-percentile", "auto_percentile", "auto-exposure: metered histogram percentile",
+     "P"),
+    ("--auto-target", "auto_target", "auto-exposure: where the percentile lands, fraction of "
+                                     "the range", "F"),
+    ("--psf", "psf", "point-spread function: none, gaussian or airy", None),
+    ("--psf-sigma-px", "psf_sigma_px", "Gaussian PSF sigma, pixels", "PX"),
+    ("--airy-radius-px", "airy_radius_px", "Airy PSF first dark ring radius, pixels", "PX"),
+    ("--jitter-rate-mrad-s", "jitter_rate_mrad_s", "line-of-sight drift rate during the "
+                                                   "exposure, mrad/s", "MRAD_S"),
+    ("--jitter-direction-deg", "jitter_direction_deg", "drift direction on the image, "
+                                                       "degrees from image right toward up",
+     "DEG"),
+    ("--jitter-rms-mrad-s", "jitter_rms_mrad_s", "RMS of the random attitude rate per axis, "
+                                                 "mrad/s", "MRAD_S"),
+    ("--jitter-corner-hz", "jitter_corner_hz", "corner frequency of the attitude-rate "
+                                               "spectrum, Hz", "HZ"),
+)
+
 #: Reflectance models of ``--reflectance``.
 REFLECTANCES = REFLECTANCE_MODELS
 
@@ -125,41 +159,13 @@ def add_fidelity_options(p: argparse.ArgumentParser) -> None:
     n.add_argument("--noise", action="store_true",
                    help="detector noise: shot, read, dark, PRNU/DSNU, full well (seeded by "
                         "--seed)")
-    n.add_argument("--gain-e-per-dn", default="4", metavar="E",
-                   help="conversion gain, electrons per DN, > 0 (default 4)")
-    n.add_argument("--read-noise-e", default="10", metavar="E",
-                   help="read noise, electrons RMS, >= 0 (default 10)")
-    n.add_argument("--dark-current-e-s", default="25", metavar="E_S",
-                   help="dark current, electrons/s, >= 0 (default 25)")
-    n.add_argument("--full-well-e", default="16000", metavar="E",
-                   help="full-well capacity, electrons, > 0 (default 16000)")
-    n.add_argument("--prnu", default="0.01", metavar="F",
-                   help="photo-response non-uniformity, relative std, [0, 0.5] (default 0.01)")
-    n.add_argument("--dsnu-e-s", default="5", metavar="E_S",
-                   help="dark-signal non-uniformity, e-/s std, >= 0 (default 5)")
-    n.add_argument("--fpn-seed", default="0", metavar="N",
-                   help="seed of the fixed-pattern maps, >= 0 (default 0)")
-    n.add_argument("--exposure", default=None, metavar="auto|SECONDS",
-                   help="integration time in seconds (> 0), or auto (default 0.01 s fixed)")
-    n.add_argument("--auto-percentile", default="99", metavar="P",
-                   help="auto-exposure: metered histogram percentile, (0, 100] (default 99)")
-    n.add_argument("--auto-target", default="0.8", metavar="F",
-                   help="auto-exposure: where the percentile lands, fraction of the range, "
-                        "(0, 1] (default 0.8)")
-    n.add_argument("--psf", default="none", help="none (default), gaussian or airy")
-    n.add_argument("--psf-sigma-px", default="0.5", metavar="PX",
-                   help="Gaussian PSF sigma, pixels, (0, 64] (default 0.5)")
-    n.add_argument("--airy-radius-px", default="1.22", metavar="PX",
-                   help="Airy PSF first dark ring radius, pixels, (0, 64] (default 1.22)")
-    n.add_argument("--jitter-rate-mrad-s", default="0", metavar="MRAD_S",
-                   help="line-of-sight drift rate during the exposure, mrad/s, >= 0 "
-                        "(default 0)")
-    n.add_argument("--jitter-direction-deg", default="0", metavar="DEG",
-                   help="drift direction on the image, degrees from image right toward up")
-    n.add_argument("--jitter-rms-mrad-s", default="0", metavar="MRAD_S",
-                   help="RMS of the random attitude rate per axis, mrad/s, >= 0 (default 0)")
-    n.add_argument("--jitter-corner-hz", default="10", metavar="HZ",
-                   help="corner frequency of the attitude-rate spectrum, Hz, > 0 (default 10)")
+    for option, key, text, metavar in DETECTOR_OPTIONS:
+        if option == "--exposure":
+            n.add_argument("--exposure", default=None, metavar="auto|SECONDS",
+                           help="integration time in seconds (> 0), or auto (default 0.01 s "
+                                "fixed)")
+        else:
+            add_config_option(n, option, CameraConfig, key, text, metavar)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -238,11 +244,9 @@ def camera_section(args: argparse.Namespace) -> CameraConfig:
         "noise": ("--noise", bool(opt("noise", False))),
         **_exposure_keys(args),
     }
-    for key in ("gain_e_per_dn", "read_noise_e", "dark_current_e_s", "full_well_e", "prnu",
-                "dsnu_e_s", "fpn_seed", "auto_percentile", "auto_target", "psf",
-                "psf_sigma_px", "airy_radius_px", "jitter_rate_mrad_s",
-                "jitter_direction_deg", "jitter_rms_mrad_s", "jitter_corner_hz"):
-        keys[key] = ("--" + key.replace("_", "-"), opt(key))
+    for option, key, _, _ in DETECTOR_OPTIONS:
+        if key != "exposure":
+            keys[key] = (option, opt(key))
     return fill(CameraConfig, keys)
 
 

@@ -22,11 +22,25 @@ from pydantic import BaseModel, ValidationError
 from landsight.core.errors import InputError
 from landsight.scenes.terrain import Terrain
 from landsight.studies.config import TerrainConfig
-from landsight.studies.validation import validation_message
+from landsight.studies.validation import allowed_interval, validation_message
 
 Section = TypeVar("Section", bound=BaseModel)
 
 _INTEGER = re.compile(r"[+-]?\d+")
+
+
+def add_config_option(group, option: str, section: type[BaseModel], key: str, help: str,
+                      metavar: str | None = None) -> None:
+    """An option that fills ``section.key``: its help ends with the range and default the
+    section declares, and its value stays None until given (the section's default)."""
+    info = section.model_fields[key]
+    interval = allowed_interval(section, [key])
+    default = info.get_default(call_default_factory=True)
+    tail = ", ".join(t for t in (interval, None if default is None else f"default {default:g}"
+                                 if isinstance(default, int | float) else f"default {default}")
+                     if t)
+    group.add_argument(option, default=None, metavar=metavar,
+                       help=f"{help}{f' ({tail})' if tail else ''}")
 
 
 def option_value(text: Any, option: str) -> Any:

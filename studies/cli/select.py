@@ -24,7 +24,8 @@ import numpy as np
 
 from landsight.core.errors import InputError, require_range
 from landsight.hazard.classes import SITE_MARGIN, SITE_THRESHOLD
-from landsight.studies.cli.options import number
+from landsight.studies.cli.sections import fill
+from landsight.studies.config import SiteConfig
 
 
 def register(subparsers) -> None:
@@ -80,12 +81,14 @@ def load_map(path: str):
 def run(args) -> int:
     from landsight.fusion.site import NoSiteError, select_site, select_site_paper
 
-    tx = number(args.target_x, "--target-x")
-    ty = number(args.target_y, "--target-y")
+    # the options a study's [site] section also has are checked by it
+    site = fill(SiteConfig, {"target_x_m": ("--target-x", args.target_x),
+                             "target_y_m": ("--target-y", args.target_y),
+                             "min_certainty": ("--min-certainty", args.min_certainty),
+                             "max_divert_m": ("--max-divert", args.max_divert),
+                             "strict": ("--strict", bool(args.strict))})
+    tx, ty, min_b, divert = site.target_x_m, site.target_y_m, site.min_certainty, site.max_divert_m
     footprint = require_range("--footprint", args.footprint, 0.0, None)
-    min_b = require_range("--min-certainty", args.min_certainty, 0.0, 1.0)
-    divert = (None if args.max_divert is None else
-              require_range("--max-divert", args.max_divert, 0.0, None, low_inclusive=False))
     thr = (SITE_THRESHOLD if args.safe_threshold is None
            else require_range("--safe-threshold", args.safe_threshold, 0.0, 255.0))
     step = require_range("--certainty-step", args.certainty_step, 0.0, 1.0,

@@ -78,7 +78,7 @@ def test_procedural_terrain_and_plane_fit(tmp_path, capsys):
     (["--dem", "missing.tif"], "--dem: missing.tif does not exist"),
     ([], "--dem: give exactly one"),
     (["--terrain", "moon"], "--terrain: must be one of"),
-    (["--terrain", "flat", "--pads", "2"], "--pads: must be an integer [3, 12]"),
+    (["--terrain", "flat", "--pads", "2"], "--pads: must be in [3, 12]"),
     (["--terrain", "flat", "--clearance", "-1"], "--clearance"),
     (["--terrain", "flat", "--tilt-limit", "90"], "--tilt-limit"),
     (["--terrain", "flat", "--yaws", "0"], "--yaws"),

@@ -38,13 +38,10 @@ def test_every_shared_bound_is_enforced_on_both_sensors(cls, name):
             with pytest.raises(InputError) as err:
                 cls(**{**FOV, name: v})
             assert err.value.field == name, v
-    for v in (b.low, b.high):  # the closed ends are allowed
-        closed = b.low_inclusive if v == b.low else b.high_inclusive
-        if closed and not (name == "max_range_m" and v == b.low):
-            kw = {**FOV, name: v}
-            if name == "min_range_m":
-                kw["max_range_m"] = b.high
-            assert getattr(cls(**kw), name) == v
+    # the closed ends are allowed (a window needs max_range_m above min_range_m)
+    ends = [v for v, closed in ((b.low, b.low_inclusive), (b.high, b.high_inclusive)) if closed]
+    for v in ends if name != "min_range_m" else [b.low]:
+        assert getattr(cls(**{**FOV, name: v}), name) == v
 
 
 @pytest.mark.parametrize("cls", MODELS)
@@ -77,9 +74,9 @@ def test_range_modes_reduce_sub_rays_as_documented():
     p = np.array([[1.0, 2.0, 4.0], [0.0, 0.0, 0.0]])
     want = {"first": 10.0, "last": 12.0, "strongest": 11.0,
             "mean": (10.0 + 24.0 + 44.0) / 7.0, "centroid": (10.0 + 24.0 + 44.0) / 7.0,
-            "leading-edge": 12.0}  # the nearest at >= 0.5 of the peak power 4
+            "leading-edge": 10.0}  # the nearest at >= 0.25 of the peak power 4
     for mode in RANGE_MODES:
-        r, power = reduce_subrays(t, p, mode, threshold_rel=0.5)
+        r, power = reduce_subrays(t, p, mode, threshold_rel=0.25)
         assert r[0] == pytest.approx(want[mode]), mode
         assert r[1] == inf, mode
         np.testing.assert_array_equal(power, [7.0, 0.0])

@@ -107,3 +107,26 @@ def test_attitude_seeing_no_ground_gives_unknown_map(variant, tmp_path, capsys):
     assert rc == 0
     assert read_elevation_map(out / "elevation.tif")[1].all()
     assert "no beam returned" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option", ["--range-mode", "--return-mode"])
+def test_range_mode_option_and_its_former_name(variant, tmp_path, option):
+    from landsight.renderers.scan import read_scan
+
+    out = tmp_path / "m"
+    rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "30", "--beams",
+               "4", "--subrays", "2", option, "last", "--out", str(out)])
+    assert rc == 0
+    assert read_scan(out / "lidar.exr").model["range_mode"] == "last"
+
+
+def test_range_mode_choices_are_the_models_and_hyphenated(tmp_path, capsys):
+    from landsight.renderers import lidar, radar
+    from landsight.studies.cli import scan
+
+    assert scan.RANGE_MODES == {"lidar": lidar.RANGE_MODES, "radar": radar.RANGE_MODES}
+    out = tmp_path / "never"
+    with pytest.raises(SystemExit) as exc:
+        main(["scan", "radar", "--range-mode", "leading_edge", *SMALL, "--out", str(out)])
+    assert exc.value.code == 2 and not out.exists()
+    assert "leading-edge" in capsys.readouterr().err

@@ -234,7 +234,7 @@ def test_sampling_is_consistent_and_bounded_at_grazing_angles(variant):
     import drjit as dr
 
     from landsight.renderers.backend import mitsuba
-    from landsight.renderers.regolith import UNIFORM_FRACTION
+    from landsight.renderers.regolith_bsdf import UNIFORM_FRACTION
 
     mi = mitsuba()
     a = 0.25
