@@ -86,7 +86,7 @@ STAGES = (
     ("elevation GeoTIFF writes", [("landsight.studies.mapfiles", "write_elevation_map")]),
     ("lidar/radar T-hazard", [("landsight.hazard.thazard", "active_sensor_hazard")]),
     ("hazard-map EXR writes", [("landsight.studies.mapfiles", "write_hazard_map")]),
-    ("fusion (align, certainty, F-hazard)", [("landsight.fusion.pipeline", "fuse_sensors")]),
+    ("fusion (align, certainty, F-hazard)", [("landsight.fusion.multisensor", "fuse_sensors")]),
     ("camera shadow on the fused grid", [("landsight.studies.step", "_shadow_on_grid")]),
     ("site selection", [("landsight.fusion.site", "select_site")]),
     ("metrics", [("landsight.studies.metrics", "cell_metrics")]),

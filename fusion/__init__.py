@@ -8,6 +8,6 @@ Modules: :mod:`landsight.fusion.sensors` (one sensor's map and pose, :class:`Sen
 :mod:`landsight.fusion.certainty` (per-sensor certainty rules, ``fusion/rules/*.toml``),
 :mod:`landsight.fusion.fuse` (eqs. 5-7, :class:`FusedMap`), :mod:`landsight.fusion.contributions`
 (exact
-table form of eq. 5's terms), :mod:`landsight.fusion.pipeline` (:func:`fuse_sensors`, the whole
+table form of eq. 5's terms), :mod:`landsight.fusion.multisensor` (:func:`fuse_sensors`, the whole
 frame) and :mod:`landsight.fusion.site` (landing-site selection).
 """

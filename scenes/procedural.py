@@ -6,7 +6,7 @@ craters, cliff walls and flat surfaces (paper section III; docs/method.md sectio
 georeferenced grid, deterministically from a seed:
 
 * base relief: spectral fractal noise at a requested RMS slope
-  (:mod:`landsight.scenes.noise`);
+  (:mod:`landsight.scenes.relief`);
 * a cliff wall: a straight scarp (:mod:`landsight.scenes.cliff`);
 * craters: power-law size-frequency distribution, fresh simple profile
   (:mod:`landsight.scenes.craters`);
@@ -36,7 +36,7 @@ from landsight.core.rng import rng_stream
 from landsight.scenes.cliff import CliffWall, cliff_elevation
 from landsight.scenes.craters import CraterPopulation, add_craters, sample_craters
 from landsight.scenes.grid import GeoGrid
-from landsight.scenes.noise import FractalRelief, fractal_relief
+from landsight.scenes.relief import FractalRelief, fractal_relief
 from landsight.scenes.rocks import RockPopulation, add_rocks, sample_rocks
 from landsight.scenes.terrain import GROUND_LABEL, Terrain, empty_craters, empty_rocks
 

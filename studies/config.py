@@ -37,7 +37,6 @@ from landsight.studies.provenance import config_hash
 from landsight.studies.validation import format_validation_error
 
 SCHEMA_VERSION = 1
-SENSOR_NAMES = ("camera", "lidar", "radar")
 
 
 class _Strict(BaseModel):
@@ -245,9 +244,16 @@ class RadarConfig(_Strict):
 
 
 class SensorsConfig(_Strict):
+    """One section per sensor; a sensor added here (and to
+    :data:`landsight.studies.sensing.SENSORS`) may appear in a suite."""
+
     camera: CameraConfig = CameraConfig()
     lidar: LidarConfig = LidarConfig()
     radar: RadarConfig = RadarConfig()
+
+
+#: The sensors a study knows, in the order of their config sections.
+SENSOR_NAMES = tuple(SensorsConfig.model_fields)
 
 
 class RulesConfig(_Strict):
@@ -377,7 +383,7 @@ class StudyConfig(_Strict):
     name: Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")] = (
         "study")
     seed: Annotated[int, Field(ge=0)] = 0
-    suite: list[Literal["camera", "lidar", "radar"]] = ["camera", "lidar", "radar"]
+    suite: list[Literal[SENSOR_NAMES]] = list(SENSOR_NAMES)
     terrain: TerrainConfig = TerrainConfig()
     lander: LanderConfig = LanderConfig()
     #: Ground-truth model the study is scored against (hazard.truth.TRUTH_MODELS).

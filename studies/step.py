@@ -72,7 +72,7 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
         The step's metrics (per sensor, fused, shadow, site; see the record schema).
     """
     from landsight.core.exr import write_exr
-    from landsight.fusion.pipeline import fuse_sensors
+    from landsight.fusion.multisensor import fuse_sensors
     from landsight.fusion.resample import resample_map
     from landsight.fusion.site import NoSiteError, select_site, select_site_paper
     from landsight.hazard.maps import HazardMap

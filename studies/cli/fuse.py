@@ -109,7 +109,7 @@ def _check_overlap(maps) -> None:
 
 def run(args) -> int:
     from landsight.fusion.certainty import rule_set_name
-    from landsight.fusion.pipeline import fuse_sensors
+    from landsight.fusion.multisensor import fuse_sensors
     from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
     from landsight.scenes.pose import Pose
     from landsight.studies.mapfiles import read_hazard_map, write_fused_map, write_fused_png

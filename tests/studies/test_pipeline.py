@@ -156,8 +156,8 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_d
     from landsight.renderers.backend import set_thread_count
     from landsight.studies.pipeline import sample_seed
     from landsight.studies.step import run_step
-    from landsight.studies.world import WorldConfig, WorldMemo
     from landsight.studies.sweep import Sample
+    from landsight.studies.world import WorldConfig, WorldMemo
 
     doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}

@@ -1,4 +1,4 @@
-"""The whole fusion of one frame: align, weigh, blend (paper Fig. 1, right half).
+"""The whole fusion of one imaging step: align, weigh, blend (paper Fig. 1, right half).
 
 Howard & Seraji 2004, sections II-D and II-E (docs/method.md sections 5-7): every sensor's
 T-hazard map is placed on a common grid (:mod:`landsight.fusion.alignment`), given its

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landsight.fusion.pipeline import fuse_sensors
+from landsight.fusion.multisensor import fuse_sensors
 from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.scenes.noise import FractalRelief, fractal_relief, rms_slope_deg
+from landsight.scenes.relief import FractalRelief, fractal_relief, rms_slope_deg
 
 
 def _interior_rms_slope_deg(z: np.ndarray, h: float) -> float:
