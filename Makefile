@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 
 # drjit's llvm variants need libLLVM >= 16 (Debian 12 ships 14/15, which abort the process).
 llvm: $(STAMP)
-	@if $(PY) -c "import sys; from renderers.backend import find_libllvm; sys.exit(find_libllvm() is None)"; then \
+	@if $(PY) -c "import sys; from landsight.renderers.backend import find_libllvm; sys.exit(find_libllvm() is None)"; then \
 	  true; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	  echo "landsight: installing libllvm19 for the fast llvm_ad_rgb variant"; \

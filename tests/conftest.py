@@ -17,7 +17,7 @@ REAL_DATA = ROOT.parent / "shared" / "data" / "real"
 def real_data() -> Path:
     """Folder of the shared real DEMs; skips the test with the reason when absent."""
     if not REAL_DATA.is_dir():
-        pytest.skip(f"real DEM folder {REAL_DATA} not found (see shared/data/real/docs/data.md)")
+        pytest.skip(f"real DEM folder {REAL_DATA} not found (see docs/data.md)")
     return REAL_DATA
 
 

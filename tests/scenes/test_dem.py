@@ -1,8 +1,8 @@
 """Real DEM loading (GeoTIFF, PDS3, ISIS3, PDS4) and save_geotiff round trips.
 
-The two shared DEMs are checked against the numbers stated in
-``shared/data/real/docs/data.md and the GeoTIFF tags read with Pillow (an
-independent TIFF reader).
+The two shared DEMs are checked against the numbers stated in their sources
+(summarised in docs/data.md) and the GeoTIFF tags read with Pillow (an independent
+TIFF reader).
 """
 
 import numpy as np
