@@ -10,8 +10,8 @@ The report pools samples in three ways:
   :func:`landsight.studies.metrics.wilson_interval`).
 
 :func:`order_of` ranks groups of swept values in the report's order (by their text),
-the same in every figure and table. Groups keep the order of their first row; results
-are sorted by the caller, which knows the order it shows.
+the same in every figure and table. Aggregates keep their groups in the order of their
+first row; :func:`ordered` sorts them in the order a figure shows.
 """
 
 from __future__ import annotations

@@ -257,7 +257,8 @@ SENSOR_NAMES = tuple(SensorsConfig.model_fields)
 
 
 class RulesConfig(_Strict):
-    """Rule sets by name (shipped TOML in hazard/rules, fusion/rules) or path.
+    """Terrain rule bases per sensor by name (shipped TOML in hazard/rules) or path, and
+    the family of certainty rules (fusion/rules).
 
     ``radar = "slope"`` (slope column of Table I) is this project's default: the paper's
     radar detects slope only (Table II), and a Table I roughness at cells of tens of

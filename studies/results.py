@@ -141,18 +141,9 @@ class StudyResults:
     @cached_property
     def scores(self) -> pd.DataFrame:
         """One row per sample x map x score: ``map``, ``metric``, ``value``, ``count``."""
-        rows = []
-        for rec in self.records:
-            m = rec["metrics"]
-            shadow = m.get("shadow", {})
-            rows.append([{"map": name, "metric": metric, "value": to_float(m[name].get(metric)),
-                          "count": int(m[name].get(n_key, 0) or 0)}
-                         for name in MAPS if name in m for metric, n_key in MAP_SCORES.items()]
-                        + [{"map": name, "metric": metric,
-                            "value": to_float(shadow[name].get(metric)),
-                            "count": int(shadow[name].get(n_key, 0) or 0)}
-                           for name in ("camera", "fused") if name in shadow
-                           for metric, n_key in SHADOW_SCORES.items()])
+        rows = [_scored(r["metrics"], MAPS, MAP_SCORES)
+                + _scored(r["metrics"].get("shadow", {}), ("camera", "fused"), SHADOW_SCORES)
+                for r in self.records]
         return self._frame(rows, {"map": str, "metric": str, "value": float, "count": int})
 
     @cached_property
@@ -218,6 +209,13 @@ class StudyResults:
         cols = {c: pd.Series(v, dtype=object if c in self.params else None)
                 for c, v in table.items()}
         return pd.DataFrame(cols).astype({"sample": int, **dtypes})
+
+
+def _scored(metrics: dict, maps, scores: dict) -> list[dict]:
+    """Rows of ``scores`` (score -> key of its cells) of each of ``maps`` in ``metrics``."""
+    return [{"map": name, "metric": metric, "value": to_float(metrics[name].get(metric)),
+             "count": int(metrics[name].get(n_key, 0) or 0)}
+            for name in maps if name in metrics for metric, n_key in scores.items()]
 
 
 def _descent_steps(res: StudyResults, rec: dict) -> list[dict]:

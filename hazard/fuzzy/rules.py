@@ -50,7 +50,6 @@ import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -443,18 +442,10 @@ class RuleBase:
                    description=str(d.get("description", "")), check_coverage=check_coverage)
 
     @classmethod
-    def from_toml(cls, path_or_str: str | Path, params: Mapping[str, float] | None = None,
+    def from_toml(cls, text: str, params: Mapping[str, float] | None = None,
                   check_coverage: bool = True) -> RuleBase:
-        """Load from a TOML file path or a TOML document string."""
-        text = None
-        if isinstance(path_or_str, Path) or ("\n" not in str(path_or_str)
-                                             and str(path_or_str).endswith(".toml")):
-            p = Path(path_or_str)
-            if not p.is_file():
-                raise InputError(str(p), "rule base file does not exist")
-            text = p.read_text()
-        else:
-            text = str(path_or_str)
+        """Build from a TOML document string (rule-base files are read by
+        :func:`landsight.hazard.rulebases.load_rule_base`)."""
         try:
             d = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

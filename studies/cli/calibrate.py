@@ -33,7 +33,8 @@ from pathlib import Path
 
 from landsight.core.atomic import atomic_write_bytes
 from landsight.core.errors import InputError
-from landsight.studies.cli.options import add_lander_options, lander_from_args
+from landsight.studies.cli.options import add_lander_options
+from landsight.studies.cli.sections import lander_from_args
 
 
 def register(subparsers) -> None:

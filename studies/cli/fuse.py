@@ -1,7 +1,7 @@
 """``landsight fuse``: fuse the sensors' T-hazard maps of one frame.
 
 Input files: in every ``DIR`` given, each ``*.exr`` whose landsight header has a
-``grid`` and a ``sensor`` (as :meth:`landsight.hazard.maps.HazardMap.write` records them, e.g.
+``grid`` and a ``sensor`` (as :func:`landsight.studies.mapfiles.write_hazard_map` records them, e.g.
 ``camera.hazard.exr``, ``lidar.hazard.exr``, ``radar.hazard.exr``) is one sensor's map;
 files whose sensor is ``fused``, ``truth`` or ``unknown`` and files without a grid (raw
 frames, scans) are skipped. Two maps of the same sensor are an error.
@@ -50,7 +50,7 @@ def register(subparsers) -> None:
     p.add_argument("--sun-elevation", default=None, metavar="DEG",
                    help="sun elevation, degrees in (0, 90] (needed by sun-aware)")
     p.add_argument("--sensor-rules", action="append", default=[], metavar="NAME=PATH",
-                   help="certainty rule set TOML of a sensor (repeatable)")
+                   help="certainty rules TOML of a sensor (repeatable)")
     p.add_argument("--form", default="literal", choices=("literal", "general"),
                    help="eq. 5: set of largest degree (literal, default) or every set")
     p.add_argument("--placement", default="general", choices=("general", "nadir"),

@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
-from landsight.studies.cli.options import add_lander_options, lander_from_args
+from landsight.studies.cli.options import add_lander_options
+from landsight.studies.cli.sections import lander_from_args
 
 PLAIN_IMAGE_SUFFIXES = (".png", ".pgm", ".ppm", ".pnm", ".jpg", ".jpeg", ".bmp")
 
@@ -48,9 +49,10 @@ def register(subparsers) -> None:
     p.add_argument("--roughness", default="max", choices=("max", "rms", "max_exact"),
                    help="roughness: largest residual (O(N), default), RMS, or exact largest")
     p.add_argument("--rules", default=None, metavar="PATH",
-                   help="slope x roughness rule base TOML (default: shipped table1)")
+                   help="terrain rule base TOML, slope x roughness (default: shipped table1)")
     p.add_argument("--camera-rules", default=None, metavar="PATH",
-                   help="camera rule base TOML (default: shipped camera rules)")
+                   help="camera terrain rule base TOML (default: shipped terrain rule base "
+                        "camera)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.set_defaults(func=run)
 

@@ -86,24 +86,6 @@ def add_lander_options(parser, headings: bool = True) -> None:
                        help="one known heading, degrees counter-clockwise from east")
 
 
-def lander_from_args(args):
-    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe: they
-    fill the study's ``lander`` section, whose checks are the LanderSpec's own."""
-    from landsight.studies.cli.sections import fill
-    from landsight.studies.config import LanderConfig
-
-    return fill(LanderConfig, {
-        "preset": ("--lander", args.lander),
-        "footprint_m": ("--plate-diameter", args.plate_diameter),
-        "pad_count": ("--pads", args.pads),
-        "pad_diameter_m": ("--pad-diameter", args.pad_diameter),
-        "obstacle_limit_m": ("--clearance", args.clearance),
-        "slope_limit_deg": ("--tilt-limit", args.tilt_limit),
-        "yaw_samples": ("--yaws", getattr(args, "yaws", None)),
-        "yaw_deg": ("--yaw", getattr(args, "yaw", None)),
-    }).spec()
-
-
 #: Bytes per terrain cell of a built scene (DEM, labels, mesh vertices and faces, BVH):
 #: the measured 1024^2 scene's peak of about 0.5 GB, rounded up.
 SCENE_BYTES_PER_CELL = 256

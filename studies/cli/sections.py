@@ -140,3 +140,20 @@ def load_terrain(cfg: TerrainConfig) -> Terrain:
         option = {"size_cells": "--terrain-size", "cell_size_m": "--terrain-cell-size",
                   "seed": "--seed"}.get(exc.field, "--dem" if cfg.dem else exc.field)
         raise InputError(option, exc.message) from None
+
+
+def lander_from_args(args):
+    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe: they
+    fill the study's ``lander`` section, whose checks are the LanderSpec's own."""
+    from landsight.studies.config import LanderConfig
+
+    return fill(LanderConfig, {
+        "preset": ("--lander", args.lander),
+        "footprint_m": ("--plate-diameter", args.plate_diameter),
+        "pad_count": ("--pads", args.pads),
+        "pad_diameter_m": ("--pad-diameter", args.pad_diameter),
+        "obstacle_limit_m": ("--clearance", args.clearance),
+        "slope_limit_deg": ("--tilt-limit", args.tilt_limit),
+        "yaw_samples": ("--yaws", getattr(args, "yaws", None)),
+        "yaw_deg": ("--yaw", getattr(args, "yaw", None)),
+    }).spec()

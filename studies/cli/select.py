@@ -1,8 +1,9 @@
 """``landsight select``: choose a landing site on a hazard or fused map.
 
-Reads a ``hazard.exr`` (a T-hazard map written by :meth:`landsight.hazard.maps.HazardMap.write`,
-value channel ``T``; certainty is then 1 wherever the map is known) or a ``fused.exr``
-(channels ``H``, ``B``, ``unknown``, :meth:`landsight.fusion.fuse.FusedMap.write`) and applies
+Reads a ``hazard.exr`` (a T-hazard map written by
+:func:`landsight.studies.mapfiles.write_hazard_map`, value channel ``T``; certainty is then 1
+wherever the map is known) or a ``fused.exr`` (channels ``H``, ``B``, ``unknown``,
+:func:`landsight.studies.mapfiles.write_fused_map`) and applies
 :func:`landsight.fusion.site.select_site` (footprint-aware, the default) or, with ``--paper``,
 the paper's cell rule :func:`landsight.fusion.site.select_site_paper`.
 

@@ -36,9 +36,8 @@ from landsight.studies.cli.options import (
     TRUTH_BYTES_PER_CELL,
     add_lander_options,
     add_terrain_options,
-    lander_from_args,
 )
-from landsight.studies.cli.sections import load_terrain, terrain_section
+from landsight.studies.cli.sections import lander_from_args, load_terrain, terrain_section
 
 #: Nodata value of ``truth.tif`` (neither 0 = unsafe nor 255 = safe).
 TIF_NODATA = 127

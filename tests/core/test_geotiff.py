@@ -30,13 +30,16 @@ def test_float_and_byte_bands_round_trip(tmp_path):
     np.testing.assert_array_equal(back.filled(0), codes)
 
 
-def test_permissions_follow_the_umask_like_every_other_product(tmp_path):
-    old = os.umask(0o022)
-    try:
-        path = write_geotiff(tmp_path / "e.tif", np.zeros((2, 2), np.float32), TRANSFORM)
-    finally:
-        os.umask(old)
-    assert stat.S_IMODE(path.stat().st_mode) == 0o644  # not mkstemp's 0600
+def test_permissions_are_those_of_every_other_product(tmp_path):
+    from landsight.core.atomic import atomic_write_bytes
+
+    path = write_geotiff(tmp_path / "e.tif", np.zeros((2, 2), np.float32), TRANSFORM)
+    other = atomic_write_bytes(tmp_path / "e.bin", b"")
+    mask = os.umask(0)
+    os.umask(mask)
+    # a plain open()'s under the umask (0644 under 022), not mkstemp's 0600
+    assert stat.S_IMODE(path.stat().st_mode) == stat.S_IMODE(other.stat().st_mode) == \
+        0o666 & ~mask
 
 
 def test_bad_input_writes_nothing(tmp_path):
