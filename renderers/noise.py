@@ -21,8 +21,9 @@ conversion gain ``K`` (electrons per DN):
 So a flat frame's temporal variance follows the photon-transfer curve
 ``var_DN = S / K + (read_noise_e / K)^2 (+ 1/12 of quantisation)``, tested to 5 %.
 
-Determinism: the temporal noise comes from ``numpy.random.default_rng`` seeded with
-``(seed, stream)``; the same seed gives the same DN. The defaults (K = 4 e-/DN, 16 000 e-
+Determinism: the temporal noise and the fixed pattern come from the named streams
+``camera.temporal_noise`` and ``camera.fixed_pattern`` (:mod:`landsight.core.rng`); the same
+seed gives the same DN. The defaults (K = 4 e-/DN, 16 000 e-
 full well just below the 12-bit range, 10 e- read noise, 25 e-/s dark current, 1 % PRNU,
 5 e-/s DSNU) are this project's choice for a space-qualified CMOS camera, not the
 paper's values.
@@ -35,10 +36,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.core.rng import rng_stream
 from landsight.renderers.sensor_model import SensorModel, digitize
-
-#: Stream numbers of the random generators (temporal noise, fixed pattern).
-_TEMPORAL, _FIXED = 0x5E4D, 0xF1ED
 
 
 @dataclass(frozen=True)
@@ -104,7 +103,7 @@ def fixed_pattern(shape: tuple[int, int], noise: NoiseModel) -> tuple[np.ndarray
     prnu, dsnu : ndarray, shape ``shape``, float64
         Gaussian, zero mean, std ``noise.prnu`` and ``noise.dsnu_e_s``.
     """
-    rng = np.random.default_rng(np.random.SeedSequence([noise.fpn_seed, _FIXED]))
+    rng = rng_stream(noise.fpn_seed, "camera.fixed_pattern")
     prnu = rng.standard_normal(shape) * noise.prnu
     dsnu = rng.standard_normal(shape) * noise.dsnu_e_s
     return prnu, dsnu
@@ -136,7 +135,7 @@ def electrons(signal_dn: np.ndarray, sensor: SensorModel, noise: NoiseModel,
                                                                                   0.0)
     dark = np.maximum(noise.dark_current_e_s + dsnu, 0.0) * sensor.exposure_s
     mean = photo + dark
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), _TEMPORAL]))
+    rng = rng_stream(int(seed), "camera.temporal_noise")
     # the full well bounds the Poisson mean too (a saturated pixel must not overflow int64)
     n = (rng.poisson(np.minimum(mean, 4.0 * noise.full_well_e)).astype(np.float64)
          if noise.shot_noise else mean)

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.core.rng import rng_stream
 
 PSF_KINDS = ("none", "gaussian", "airy")
 #: First zero of the Bessel function J1.
@@ -191,7 +192,7 @@ def line_of_sight_path(jitter: JitterModel, exposure_s: float, steps: int = 512)
     a = np.radians(jitter.direction_deg)
     path = jitter.rate_mrad_s * t[:, None] * np.array([np.cos(a), np.sin(a)])[None, :]
     if jitter.rms_rate_mrad_s > 0:
-        rng = np.random.default_rng(np.random.SeedSequence([jitter.seed, 0x717]))
+        rng = rng_stream(jitter.seed, "camera.los_jitter")
         f = np.geomspace(*JITTER_BAND_HZ, jitter.n_tones)
         df = np.gradient(f)
         amp = np.sqrt(df / (1.0 + (f / jitter.corner_hz) ** 2))

@@ -42,6 +42,7 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
+from landsight.core.rng import rng_stream
 from landsight.renderers.backend import current_variant
 from landsight.renderers.beam_pattern import flash_tangents
 from landsight.renderers.beam_sensor import BeamSensorModel, check_seed
@@ -270,7 +271,7 @@ def scan_frame(ts, pose: Pose, model: BeamSensorModel, *, seed: int, mount: Moun
     seed = check_seed(seed)
     tan_right, tan_up, settings = model.beam_grid(beam_tangents)
     offsets, weights = model.subrays_pattern()
-    rng = np.random.default_rng(seed)
+    rng = rng_stream(seed, "scan.frame")
     sensor_pose = mount.sensor_pose(pose) if mount is not None else pose
     actual = jittered_pose(sensor_pose, model.jitter_deg, rng)
     shape = np.shape(tan_right)
