@@ -1,4 +1,4 @@
-"""Typed errors for bad input.
+"""Typed errors for bad input, and the valid ranges that models declare.
 
 Every public function that checks its input raises :class:`InputError` with the
 offending field named and the allowed range stated, so that the CLI can print
@@ -6,6 +6,8 @@ one line and exit with code 2.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 
 class InputError(ValueError):
@@ -61,3 +63,41 @@ def require_range(
     if bad:
         raise InputError(field, f"must be in {interval}, got {value!r}")
     return v
+
+
+class Bounds(NamedTuple):
+    """The valid interval ``low .. high`` of a model's field, each end closed unless said
+    otherwise; None is an open end.
+
+    A model declares its fields' bounds once, where the model is; its own checks, the
+    study config (:mod:`landsight.studies.config`) and the CLI read them from there.
+    """
+
+    low: float | None
+    high: float | None
+    low_inclusive: bool = True
+    high_inclusive: bool = True
+
+    def check(self, field: str, value: float) -> float:
+        """``value`` if it lies in the interval, else :class:`InputError` naming ``field``."""
+        return require_range(field, value, self.low, self.high,
+                             low_inclusive=self.low_inclusive,
+                             high_inclusive=self.high_inclusive)
+
+    def check_integer(self, field: str, value: int) -> int:
+        """An integer in the interval (booleans and fractions refused)."""
+        if isinstance(value, bool) or not float(value).is_integer():
+            raise InputError(field, f"must be an integer in {self.describe()}, got {value!r}")
+        return int(self.check(field, value))
+
+    def describe(self) -> str:
+        """``[1, 16384]``, ``(0, 170)``, ``[0, inf)``."""
+        lo = "-inf" if self.low is None else _number(self.low)
+        hi = "inf" if self.high is None else _number(self.high)
+        return (f"{'[' if self.low_inclusive and self.low is not None else '('}{lo}, "
+                f"{hi}{']' if self.high_inclusive and self.high is not None else ')'}")
+
+
+def _number(v: float) -> str:
+    """``16384``, ``0.5``: whole numbers in full, others as ``%g``."""
+    return str(int(v)) if float(v).is_integer() and abs(v) < 1e16 else f"{v:g}"

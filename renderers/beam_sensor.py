@@ -15,23 +15,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
 import numpy as np
 
-from landsight.core.errors import InputError, require_range
+from landsight.core.errors import Bounds, InputError, require_range
 from landsight.renderers.beam_pattern import flash_tangents
 from landsight.renderers.range_measurement import check_range_mode
-
-
-class Bounds(NamedTuple):
-    """The interval ``low .. high`` of a field, each end closed unless said otherwise."""
-
-    low: float
-    high: float
-    low_inclusive: bool = True
-    high_inclusive: bool = True
-
 
 #: Largest field of view (deg, exclusive) of a beam grid, given or resolved.
 MAX_FOV_DEG = 170.0

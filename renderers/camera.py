@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from landsight.core.errors import InputError
+from landsight.core.errors import Bounds, InputError
 from landsight.renderers.backend import current_variant, mitsuba
 from landsight.renderers.exposure import ExposureControl, exposed_sensor
 from landsight.renderers.frame import CameraFrame
@@ -50,8 +50,8 @@ from landsight.scenes.pose import Pose
 INTEGRATORS = ("direct", "path")
 #: Valid ranges, inclusive, of the samples per pixel and the path length: the study config
 #: and the CLI read them from here (the image side's: :mod:`landsight.renderers.intrinsics`).
-SPP_RANGE = (1, 65536)
-MAX_DEPTH_RANGE = (1, 64)
+SPP_RANGE = Bounds(1, 65536)
+MAX_DEPTH_RANGE = Bounds(1, 64)
 
 
 
@@ -77,18 +77,13 @@ class RenderSettings:
     max_depth: int = 3
 
     def __post_init__(self) -> None:
-        lo, hi = SPP_RANGE
-        if int(self.spp) != self.spp or not lo <= self.spp <= hi:
-            raise InputError("spp", f"must be an integer in [{lo}, {hi}], got {self.spp!r}")
+        SPP_RANGE.check_integer("spp", self.spp)
         if int(self.seed) != self.seed or not 0 <= self.seed < 2**32:
             raise InputError("seed", f"must be an integer in [0, 2**32), got {self.seed!r}")
         if self.integrator not in INTEGRATORS:
             raise InputError("integrator", f"must be one of {', '.join(INTEGRATORS)}, "
                                            f"got {self.integrator!r}")
-        lo, hi = MAX_DEPTH_RANGE
-        if int(self.max_depth) != self.max_depth or not lo <= self.max_depth <= hi:
-            raise InputError("max_depth", f"must be an integer in [{lo}, {hi}], "
-                                          f"got {self.max_depth!r}")
+        MAX_DEPTH_RANGE.check_integer("max_depth", self.max_depth)
         object.__setattr__(self, "spp", int(self.spp))
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "max_depth", int(self.max_depth))

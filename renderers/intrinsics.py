@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from landsight.core.errors import InputError, require_range
+from landsight.core.errors import Bounds, InputError, require_range
 from landsight.scenes.pose import Pose
 
 #: Default instantaneous field of view, mrad per pixel (project default).
@@ -26,7 +26,7 @@ DEFAULT_IFOV_MRAD = 1.25
 DEFAULT_SIZE_PX = 1024
 #: Valid range, inclusive, of the image side (px): the study config and the CLI read it
 #: from here.
-RESOLUTION_PX_RANGE = (1, 16384)
+RESOLUTION_PX_RANGE = Bounds(1, 16384)
 
 
 @dataclass(frozen=True)
@@ -47,12 +47,9 @@ class CameraModel:
     ifov_mrad: float = DEFAULT_IFOV_MRAD
 
     def __post_init__(self) -> None:
-        lo, hi = RESOLUTION_PX_RANGE
         for name in ("width_px", "height_px"):
-            v = getattr(self, name)
-            if int(v) != v or not lo <= v <= hi:
-                raise InputError(name, f"must be an integer in [{lo}, {hi}], got {v!r}")
-            object.__setattr__(self, name, int(v))
+            object.__setattr__(self, name,
+                               RESOLUTION_PX_RANGE.check_integer(name, getattr(self, name)))
         require_range("ifov_mrad", self.ifov_mrad, 0.0, None, low_inclusive=False)
         fov = self.width_px * self.ifov_mrad * 1e-3
         if not fov < np.pi:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from landsight.core.errors import require_range
+from landsight.core.errors import Bounds
 from landsight.renderers.beam_pattern import subray_pattern
 from landsight.renderers.beam_sensor import BeamSensorModel
 from landsight.renderers.scan import RangeScan, scan_frame
@@ -35,6 +35,8 @@ from landsight.scenes.pose import Mount, Pose
 
 #: Lidar range modes: nearest, farthest, strongest sub-ray, power-weighted footprint mean.
 RANGE_MODES = ("first", "last", "strongest", "mean")
+#: Valid full 1/e^2 beam divergence, mrad.
+DIVERGENCE_MRAD_RANGE = Bounds(0.0, 500.0, low_inclusive=False)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,7 +74,7 @@ class LidarModel(BeamSensorModel):
     divergence_mrad: float = 1.0
 
     def __post_init__(self) -> None:
-        require_range("divergence_mrad", self.divergence_mrad, 0.0, 500.0, low_inclusive=False)
+        DIVERGENCE_MRAD_RANGE.check("divergence_mrad", self.divergence_mrad)
         super().__post_init__()
 
     @property

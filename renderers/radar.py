@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from landsight.core.errors import InputError, require_range
+from landsight.core.errors import Bounds, InputError, require_range
 from landsight.renderers.beam_pattern import subray_pattern
 from landsight.renderers.beam_sensor import BeamSensorModel
 from landsight.renderers.scan import RangeScan, scan_frame
@@ -34,6 +34,8 @@ from landsight.scenes.pose import Mount, Pose
 
 #: Radar range modes: the leading edge and the power-weighted centroid.
 RANGE_MODES = ("leading-edge", "centroid")
+#: Valid full half-power beamwidth, degrees.
+BEAMWIDTH_DEG_RANGE = Bounds(0.0, 60.0, low_inclusive=False)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -78,7 +80,7 @@ class RadarModel(BeamSensorModel):
     threshold_db: float = -10.0
 
     def __post_init__(self) -> None:
-        require_range("beamwidth_deg", self.beamwidth_deg, 0.0, 60.0, low_inclusive=False)
+        BEAMWIDTH_DEG_RANGE.check("beamwidth_deg", self.beamwidth_deg)
         require_range("footprint_factor", self.footprint_factor, 0.0, 4.0, low_inclusive=False)
         if self.beamwidth_deg * self.footprint_factor >= 170.0:
             raise InputError("footprint_factor", "beamwidth_deg * footprint_factor must be "

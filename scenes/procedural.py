@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from landsight.core.errors import InputError, require_range
+from landsight.core.errors import Bounds, InputError, require_range
 from landsight.core.rng import rng_stream
 from landsight.scenes.cliff import CliffWall, cliff_elevation
 from landsight.scenes.craters import CraterPopulation, add_craters, sample_craters
@@ -50,7 +50,7 @@ TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
 
 #: Cells per side a procedural terrain may have, inclusive: the study config, the CLI
 #: and :func:`generate` all check against this (memory is checked separately).
-SIZE_CELLS_RANGE = (2, 16384)
+SIZE_CELLS_RANGE = Bounds(2, 16384)
 
 #: Smallest crater diameter, in cells, that a kind's default population keeps.
 MIN_CRATER_CELLS = 4.0
@@ -231,9 +231,9 @@ def generate(kind: str = "default", seed: int = 0, size_cells: int = 256,
     if not isinstance(kind, str) or kind not in TERRAIN_KINDS:
         raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, got {kind!r}")
     if (isinstance(size_cells, bool) or not isinstance(size_cells, int | np.integer)
-            or not SIZE_CELLS_RANGE[0] <= size_cells <= SIZE_CELLS_RANGE[1]):
-        raise InputError("size_cells", f"must be an integer in [{SIZE_CELLS_RANGE[0]}, "
-                                       f"{SIZE_CELLS_RANGE[1]}], got {size_cells!r}")
+            or not SIZE_CELLS_RANGE.low <= size_cells <= SIZE_CELLS_RANGE.high):
+        raise InputError("size_cells", f"must be an integer in {SIZE_CELLS_RANGE.describe()}, "
+                                       f"got {size_cells!r}")
     cell_size_m = require_range("cell_size_m", cell_size_m, 0.0, None, low_inclusive=False)
     seed = _check_seed(seed)
     unknown = sorted(set(overrides) - set(_COMPONENTS))

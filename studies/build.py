@@ -15,15 +15,24 @@ from __future__ import annotations
 from landsight.renderers.camera import RenderSettings
 from landsight.renderers.exposure import ExposureControl
 from landsight.renderers.intrinsics import CameraModel
+from landsight.renderers.lidar import LidarModel
 from landsight.renderers.noise import NoiseModel
 from landsight.renderers.optics import JitterModel, Optics
+from landsight.renderers.radar import RadarModel
 from landsight.renderers.sensor_model import SensorModel
 from landsight.scenes.pose import Attitude, Mount
 from landsight.scenes.source import load_terrain
 from landsight.scenes.sun import Sun
 from landsight.scenes.surface import Surface
 from landsight.scenes.terrain import Terrain
-from landsight.studies.config import CameraConfig, MountConfig, SunConfig, TerrainConfig
+from landsight.studies.config import (
+    CameraConfig,
+    LidarConfig,
+    MountConfig,
+    RadarConfig,
+    SunConfig,
+    TerrainConfig,
+)
 
 
 def terrain(cfg: TerrainConfig) -> Terrain:
@@ -99,3 +108,20 @@ def optics(cc: CameraConfig, seed: int) -> Optics | None:
         return None
     return Optics(cc.psf, cc.psf_sigma_px, cc.airy_radius_px, j if j.active else None)
 
+
+
+def lidar(lc: LidarConfig, **extra) -> LidarModel:
+    """A square flash lidar of ``beams`` x ``beams`` (``extra``: further model fields the
+    study config does not have, e.g. the CLI's ``rows``, ``cols`` or ``jitter_deg``)."""
+    fields = {"rows": lc.beams, "cols": lc.beams, "fov_x_deg": lc.fov_deg,
+              "fov_y_deg": lc.fov_deg, "divergence_mrad": lc.divergence_mrad,
+              "subrays": lc.subrays, "range_mode": lc.range_mode, "noise_m": lc.noise_m}
+    return LidarModel(**{**fields, **extra})
+
+
+def radar(rc: RadarConfig, **extra) -> RadarModel:
+    """A radar of ``beams`` x ``beams`` wide beams (``extra`` as for :func:`lidar`)."""
+    fields = {"rows": rc.beams, "cols": rc.beams, "fov_x_deg": rc.fov_deg,
+              "fov_y_deg": rc.fov_deg, "beamwidth_deg": rc.beamwidth_deg,
+              "subrays": rc.subrays, "range_mode": rc.range_mode, "noise_m": rc.noise_m}
+    return RadarModel(**{**fields, **extra})

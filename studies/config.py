@@ -28,9 +28,12 @@ from pydantic import (
     model_validator,
 )
 
-from landsight.core.errors import InputError
+from landsight.core.errors import Bounds, InputError
+from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
 from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
 from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
+from landsight.renderers.lidar import DIVERGENCE_MRAD_RANGE, LidarModel
+from landsight.renderers.radar import BEAMWIDTH_DEG_RANGE, RadarModel
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
 from landsight.scenes.surface import REFLECTANCE_MODELS
 from landsight.studies.provenance import config_hash
@@ -46,9 +49,15 @@ class _Strict(BaseModel):
                               allow_inf_nan=False)
 
 
-def _within(bounds: tuple[int, int]):
-    """An integer in the model's inclusive ``(low, high)`` range (defined where the model is)."""
-    return Annotated[int, Field(ge=bounds[0], le=bounds[1])]
+def _within(bounds: Bounds, kind: type = int):
+    """A number in a model's declared :class:`~landsight.core.errors.Bounds` (the range is
+    defined where the model is)."""
+    limits = {}
+    if bounds.low is not None:
+        limits["ge" if bounds.low_inclusive else "gt"] = bounds.low
+    if bounds.high is not None:
+        limits["le" if bounds.high_inclusive else "lt"] = bounds.high
+    return Annotated[kind, Field(**limits)]
 
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -216,15 +225,24 @@ class CameraConfig(_Strict):
         return self
 
 
+def _default(model: type, name: str) -> Any:
+    """A model's own default for one of its fields (the config repeats no number)."""
+    return model.__dataclass_fields__[name].default
+
+
 class LidarConfig(_Strict):
-    beams: Annotated[int, Field(ge=1, le=4096)] = 128
-    fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
-    divergence_mrad: Annotated[float, Field(gt=0, le=100)] = 1.0
-    subrays: Annotated[int, Field(ge=1, le=1024)] = 16
-    noise_m: Annotated[float, Field(ge=0, le=10)] = 0.05
+    """The lidar (:class:`landsight.renderers.lidar.LidarModel`; its ranges and defaults)."""
+
+    beams: _within(BEAM_RANGES["rows"]) = _default(LidarModel, "rows")
+    fov_deg: _within(BEAM_RANGES["fov_x_deg"], float) | None = None
+    divergence_mrad: _within(DIVERGENCE_MRAD_RANGE, float) = _default(LidarModel,
+                                                                       "divergence_mrad")
+    subrays: _within(BEAM_RANGES["subrays"]) = _default(LidarModel, "subrays")
+    noise_m: _within(BEAM_RANGES["noise_m"], float) = _default(LidarModel, "noise_m")
     #: ``return_mode`` is its former name, still accepted
-    range_mode: Literal["first", "last", "strongest", "mean"] = Field(
-        "first", validation_alias=AliasChoices("range_mode", "return_mode"))
+    range_mode: Literal[LidarModel.RANGE_MODES] = Field(
+        _default(LidarModel, "range_mode"),
+        validation_alias=AliasChoices("range_mode", "return_mode"))
     cell_size_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     #: Roughness beyond what the range noise explains (hazard.noise_roughness); false:
@@ -233,11 +251,14 @@ class LidarConfig(_Strict):
 
 
 class RadarConfig(_Strict):
-    beams: Annotated[int, Field(ge=1, le=256)] = 8
-    beamwidth_deg: Annotated[float, Field(gt=0, le=45)] = 4.4
-    subrays: Annotated[int, Field(ge=1, le=65536)] = 1024
-    noise_m: Annotated[float, Field(ge=0, le=100)] = 0.5
-    range_mode: Literal["leading-edge", "centroid"] = "leading-edge"
+    """The radar (:class:`landsight.renderers.radar.RadarModel`; its ranges and defaults)."""
+
+    beams: _within(BEAM_RANGES["rows"]) = _default(RadarModel, "rows")
+    fov_deg: _within(BEAM_RANGES["fov_x_deg"], float) | None = None
+    beamwidth_deg: _within(BEAMWIDTH_DEG_RANGE, float) = _default(RadarModel, "beamwidth_deg")
+    subrays: _within(BEAM_RANGES["subrays"]) = _default(RadarModel, "subrays")
+    noise_m: _within(BEAM_RANGES["noise_m"], float) = _default(RadarModel, "noise_m")
+    range_mode: Literal[RadarModel.RANGE_MODES] = _default(RadarModel, "range_mode")
     cell_size_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     roughness_beyond_noise: bool = True

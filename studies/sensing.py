@@ -101,20 +101,17 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     from landsight.studies.mapfiles import write_elevation_map, write_hazard_map
 
     if name == "lidar":
-        from landsight.renderers.lidar import LidarModel, scan_lidar
+        from landsight.renderers.lidar import scan_lidar
 
         lc = config.sensors.lidar
-        model = LidarModel(rows=lc.beams, cols=lc.beams, fov_x_deg=lc.fov_deg,
-                           fov_y_deg=lc.fov_deg, divergence_mrad=lc.divergence_mrad,
-                           subrays=lc.subrays, range_mode=lc.range_mode, noise_m=lc.noise_m)
+        model = build.lidar(lc)
         scan_fn, cell_cfg, mount_cfg = scan_lidar, lc.cell_size_m, lc.mount
         rules, beyond_noise = config.rules.lidar, lc.roughness_beyond_noise
     else:
-        from landsight.renderers.radar import RadarModel, scan_radar
+        from landsight.renderers.radar import scan_radar
 
         rc = config.sensors.radar
-        model = RadarModel(rows=rc.beams, cols=rc.beams, beamwidth_deg=rc.beamwidth_deg,
-                           subrays=rc.subrays, noise_m=rc.noise_m, range_mode=rc.range_mode)
+        model = build.radar(rc)
         scan_fn, cell_cfg, mount_cfg = scan_radar, rc.cell_size_m, rc.mount
         rules, beyond_noise = config.rules.radar, rc.roughness_beyond_noise
     mount = build.mount(mount_cfg)

@@ -24,7 +24,7 @@ def add_terrain_options(group, default_size: int = 512, default_cell_m: float = 
                        help="real DEM file (GeoTIFF, PDS3 IMG, ISIS3 cube) instead of --terrain")
     group.add_argument("--terrain-size", default=str(default_size), metavar="CELLS",
                        help="procedural terrain cells per side, "
-                            f"[{SIZE_CELLS_RANGE[0]}, {SIZE_CELLS_RANGE[1]}] "
+                            f"{SIZE_CELLS_RANGE.describe()} "
                             f"(default {default_size})")
     group.add_argument("--terrain-cell-size", default=str(default_cell_m), metavar="M",
                        dest="terrain_cell_size",

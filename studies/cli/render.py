@@ -79,7 +79,7 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                         "(default: footprint spans 95 %% of the terrain)")
     c.add_argument("--resolution", default=str(resolution), metavar="PX",
                    help="image width and height, pixels, "
-                        f"[{RESOLUTION_PX_RANGE[0]}, {RESOLUTION_PX_RANGE[1]}] "
+                        f"{RESOLUTION_PX_RANGE.describe()} "
                         f"(default {resolution})")
     fov = c.add_mutually_exclusive_group()
     fov.add_argument("--ifov-mrad", default=None, metavar="MRAD",
@@ -93,7 +93,7 @@ def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
                             "(default 0: nadir, north up)")
     r = p.add_argument_group("rendering")
     r.add_argument("--spp", default=str(spp), metavar="N",
-                   help=f"samples per pixel, [{SPP_RANGE[0]}, {SPP_RANGE[1]}] (default {spp})")
+                   help=f"samples per pixel, {SPP_RANGE.describe()} (default {spp})")
     r.add_argument("--seed", default="0", metavar="N",
                    help="seed of the terrain and the sampler, >= 0 (default 0)")
     r.add_argument("--integrator", default="direct",

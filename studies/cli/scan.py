@@ -27,10 +27,23 @@ from pathlib import Path
 
 import numpy as np
 
-from landsight.core.errors import InputError
-from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, integer, number, require_memory
+from landsight.core.errors import Bounds, InputError
+from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
+from landsight.renderers.beam_sensor import BeamSensorModel
+from landsight.scenes.pose import Attitude
+from landsight.studies import build
+from landsight.studies.cli.options import (
+    SCENE_BYTES_PER_CELL,
+    add_terrain_options,
+    integer,
+    require_memory,
+)
+from landsight.studies.cli.sections import fill, load_terrain, option_value, terrain_section
+from landsight.studies.config import LidarConfig, RadarConfig, SpacecraftConfig, TerrainConfig
 
-TERRAIN_KINDS = ("default", "rockfield", "craters", "cliff", "flat")
+#: Seeds of the sensor noise and jitter.
+BEAM_SEED_RANGE = Bounds(0, 2**32 - 1)
+
 SENSORS = ("lidar", "radar")
 #: Project defaults per sensor: altitude above the median terrain (m), map cell (m).
 DEFAULT_ALTITUDE_M = {"lidar": 100.0, "radar": 250.0}
@@ -51,16 +64,7 @@ _OPTION_OF = {"rows": "--beams", "cols": "--beams", "fov_x_deg": "--fov-deg",
 
 def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
     t = p.add_argument_group("terrain")
-    t.add_argument("--terrain", default=None, metavar="KIND",
-                   help=f"procedural terrain: {', '.join(TERRAIN_KINDS)} (default: default)")
-    t.add_argument("--dem", default=None, metavar="PATH",
-                   help="real DEM file (GeoTIFF, PDS3 IMG, ISIS3 cube) instead of --terrain")
-    t.add_argument("--terrain-size", default="512", metavar="CELLS",
-                   help="procedural terrain cells per side, [2, 16384] (default 512)")
-    t.add_argument("--terrain-cell-size", default="0.5", metavar="M",
-                   help="procedural terrain cell size, metres, > 0 (default 0.5)")
-    t.add_argument("--terrain-seed", default=None, metavar="N",
-                   help="seed of the procedural terrain, >= 0 (default: --seed)")
+    add_terrain_options(t, seed_option="--terrain-seed")
     s = p.add_argument_group("pose")
     s.add_argument("--altitude", default=str(DEFAULT_ALTITUDE_M[sensor]), metavar="M",
                    help="sensor height above the terrain's median elevation, metres, > 0 "
@@ -99,9 +103,11 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                    help="seed of the sensor noise and jitter (and of the terrain unless "
                         "--terrain-seed), >= 0 (default 0)")
     e = p.add_argument_group("elevation map")
-    e.add_argument("--cell-size", default=str(DEFAULT_MAP_CELL_M[sensor]), metavar="M",
+    e.add_argument("--map-cell-size", "--cell-size", dest="map_cell_size",
+                   default=str(DEFAULT_MAP_CELL_M[sensor]), metavar="M",
                    help="elevation map cell size, metres, > 0 "
-                        f"(default {DEFAULT_MAP_CELL_M[sensor]:g})")
+                        f"(default {DEFAULT_MAP_CELL_M[sensor]:g}; --cell-size is its old "
+                        "spelling)")
     e.add_argument("--reducer", default="mean", choices=("mean", "min", "max"),
                    help="per-cell combination of points (default mean)")
     e.add_argument("--fill-holes", action="store_true",
@@ -126,14 +132,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 # --- option checks ------------------------------------------------------------------------
-def _beams(value: str) -> tuple[int, int]:
-    from landsight.renderers.beam_sensor import FIELD_RANGES
-
+def _beams(value: str | None) -> dict[str, int]:
+    """``--beams N`` or ``RxC`` as the model's ``rows``, ``cols`` (empty when not given)."""
+    if value is None:
+        return {}
     parts = str(value).lower().split("x")
     if len(parts) not in (1, 2):
         raise InputError("--beams", f"must be N or ROWSxCOLS, got {value!r}")
-    n = [integer(p, "--beams", *FIELD_RANGES["rows"][:2]) for p in parts]
-    return (n[0], n[0]) if len(n) == 1 else (n[0], n[1])
+    n = [BEAM_RANGES["rows"].check_integer("--beams", option_value(v, "--beams"))
+         for v in parts]
+    return {"rows": n[0], "cols": n[-1]}
 
 
 @dataclass(frozen=True)
@@ -141,16 +149,12 @@ class ScanRequest:
     """Everything a scan needs, checked (built by :func:`parse_request`)."""
 
     sensor: str
-    model: object
-    terrain_kind: str | None
-    dem: Path | None
-    terrain_size: int
-    terrain_cell_m: float
-    terrain_seed: int
+    model: BeamSensorModel
+    terrain: TerrainConfig
     altitude_m: float
     x_m: float | None
     y_m: float | None
-    attitude: object
+    attitude: Attitude
     seed: int
     map_cell_m: float
     reducer: str
@@ -161,79 +165,57 @@ class ScanRequest:
 
 
 def parse_request(args: argparse.Namespace) -> ScanRequest:
-    """Check every option; touches neither the disk nor Mitsuba."""
-    from landsight.renderers.beam_sensor import FIELD_RANGES
-    from landsight.renderers.lidar import LidarModel
-    from landsight.renderers.radar import RadarModel
-    from landsight.scenes.pose import Attitude
+    """Check every option; touches neither the disk nor Mitsuba.
 
+    The options fill the study's ``terrain``, ``spacecraft`` and ``sensors.<sensor>``
+    sections, which validate them with the models' ranges; the model is built from the
+    section by :mod:`landsight.studies.build`, as in a study.
+    """
     sensor = args.sensor
-    if args.terrain is not None and args.dem is not None:
-        raise InputError("--terrain", "give either --terrain or --dem, not both")
-    kind = None
-    if args.dem is None:
-        kind = args.terrain or "default"
-        if kind not in TERRAIN_KINDS:
-            raise InputError("--terrain", f"must be one of {', '.join(TERRAIN_KINDS)}, "
-                                          f"got {kind!r}")
-    size = integer(args.terrain_size, "--terrain-size", 2, 16384)
-    if args.dem is None:
-        require_memory("--terrain-size", SCENE_BYTES_PER_CELL * size * size,
-                       f"a {size} x {size} terrain scene")
-    tcell = number(args.terrain_cell_size, "--terrain-cell-size", 0.0, None, False)
-    seed = integer(args.seed, "--seed", 0, 2**32 - 1)
-    tseed = seed if args.terrain_seed is None else integer(args.terrain_seed, "--terrain-seed",
-                                                            0, 2**32 - 1)
-    altitude = number(args.altitude, "--altitude", 0.0, None, False)
-    x = None if args.x is None else number(args.x, "--x")
-    y = None if args.y is None else number(args.y, "--y")
-    attitude = Attitude(number(args.roll, "--roll"), number(args.pitch, "--pitch"),
-                        number(args.yaw, "--yaw"))
-    kw = {"jitter_deg": number(args.jitter_deg, "--jitter-deg", *FIELD_RANGES["jitter_deg"])}
-    if args.beams is not None:
-        kw["rows"], kw["cols"] = _beams(args.beams)
-    if args.fov_deg is not None:
-        kw["fov_x_deg"] = kw["fov_y_deg"] = number(args.fov_deg, "--fov-deg",
-                                                    *FIELD_RANGES["fov_x_deg"])
-    if args.subrays is not None:
-        kw["subrays"] = integer(args.subrays, "--subrays", *FIELD_RANGES["subrays"][:2])
-    if args.noise_m is not None:
-        kw["noise_m"] = number(args.noise_m, "--noise-m", 0.0)
+    craft = fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude),
+                                    "x_m": ("--x", args.x), "y_m": ("--y", args.y),
+                                    "roll_deg": ("--roll", args.roll),
+                                    "pitch_deg": ("--pitch", args.pitch),
+                                    "yaw_deg": ("--yaw", args.yaw)})
+    keys = {"fov_deg": ("--fov-deg", args.fov_deg), "subrays": ("--subrays", args.subrays),
+            "noise_m": ("--noise-m", args.noise_m), "range_mode": ("--range-mode",
+                                                                   args.range_mode),
+            "cell_size_m": ("--map-cell-size", args.map_cell_size)}
+    if sensor == "lidar":
+        keys["divergence_mrad"] = ("--divergence-mrad", args.divergence_mrad)
+        section = fill(LidarConfig, keys)
+    else:
+        keys["beamwidth_deg"] = ("--beamwidth-deg", args.beamwidth_deg)
+        section = fill(RadarConfig, keys)
+    extra = _beams(args.beams)
+    extra["jitter_deg"] = option_value(args.jitter_deg, "--jitter-deg")
     try:
-        if sensor == "lidar":
-            kw["divergence_mrad"] = number(args.divergence_mrad, "--divergence-mrad", 0.0,
-                                            None, False)
-            model = LidarModel(range_mode=args.range_mode, **kw)
-        else:
-            kw["beamwidth_deg"] = number(args.beamwidth_deg, "--beamwidth-deg", 0.0, 60.0,
-                                          False)
-            model = RadarModel(range_mode=args.range_mode, **kw)
+        model = (build.lidar if sensor == "lidar" else build.radar)(section, **extra)
     except InputError as exc:
         raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
-    cell = number(args.cell_size, "--cell-size", 0.0, None, False)
+    seed = BEAM_SEED_RANGE.check_integer("--seed", option_value(args.seed, "--seed"))
+    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene",
+                              seed=args.terrain_seed if args.terrain_seed is not None
+                              else args.seed)
+    cell = section.cell_size_m
     fov_x, fov_y = model.field_of_view_deg
     half = math.radians(min(max(fov_x, fov_y), 170.0) / 2)
-    side_m = 2 * altitude * math.tan(half)  # the nadir footprint's side
-    require_memory("--cell-size", 48 * (side_m / cell + 1) ** 2,
+    side_m = 2 * craft.altitude_m * math.tan(half)  # the nadir footprint's side
+    require_memory("--map-cell-size", 48 * (side_m / cell + 1) ** 2,
                    f"an elevation map of {side_m:.4g} m at {cell:g} m cells")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"'{out}' exists and is not a folder")
     threads = getattr(args, "threads", None)
     threads = None if threads is None else integer(threads, "--threads", 1, 4096)
-    return ScanRequest(sensor=sensor, model=model, terrain_kind=kind,
-                       dem=None if args.dem is None else Path(args.dem), terrain_size=size,
-                       terrain_cell_m=tcell, terrain_seed=tseed, altitude_m=altitude, x_m=x,
-                       y_m=y, attitude=attitude, seed=seed, map_cell_m=cell,
-                       reducer=args.reducer, fill_holes=bool(args.fill_holes), out=out,
+    return ScanRequest(sensor=sensor, model=model, terrain=terrain,
+                       altitude_m=craft.altitude_m,
+                       x_m=None if args.x is None else craft.x_m,
+                       y_m=None if args.y is None else craft.y_m,
+                       attitude=Attitude(craft.roll_deg, craft.pitch_deg, craft.yaw_deg),
+                       seed=seed, map_cell_m=cell, reducer=args.reducer,
+                       fill_holes=bool(args.fill_holes), out=out,
                        variant=getattr(args, "variant", None), threads=threads)
-
-
-def _terrain(req: ScanRequest):
-    from landsight.scenes.source import load_terrain
-
-    return load_terrain(req.terrain_kind, req.dem, seed=req.terrain_seed,
-                        size_cells=req.terrain_size, cell_size_m=req.terrain_cell_m)
 
 
 def _backend(req: ScanRequest) -> str:
@@ -255,7 +237,7 @@ def _run(args: argparse.Namespace) -> int:
     from landsight.studies.mapfiles import write_elevation_map
 
     req = parse_request(args)
-    terrain = _terrain(req)
+    terrain = load_terrain(req.terrain)
     _backend(req)
     cx, cy = terrain.grid.center_m
     z_ref = float(np.median(terrain.elevation_m[terrain.valid_mask]))

@@ -60,7 +60,10 @@ def test_radar_scan_defaults(variant, tmp_path):
     (["lidar", "--altitude", "-5"], "--altitude"),
     (["lidar", "--altitude", "nan"], "--altitude"),
     (["lidar", "--subrays", "0"], "--subrays"),
-    (["lidar", "--cell-size", "0"], "--cell-size"),
+    (["lidar", "--cell-size", "0"], "--map-cell-size"),  # the old spelling, reported as the new
+    (["lidar", "--map-cell-size", "-1"], "--map-cell-size"),
+    (["radar", "--fov-deg", "175"], "--fov-deg"),
+    (["lidar", "--x", "nan"], "--x"),
     (["radar", "--beamwidth-deg", "0"], "--beamwidth-deg"),
     (["lidar", "--fov-deg", "200"], "--fov-deg"),
     (["lidar", "--terrain", "moon"], "--terrain"),
