@@ -23,6 +23,7 @@ from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
 from landsight.fusion.site import select_site
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid
 from landsight.scenes.pose import Pose
 
 N = 2048
@@ -44,10 +45,9 @@ def make_sensors(seed: int = 0) -> list[SensorMapInput]:
         u = rng.random(shape) < 0.01
         return HazardMap(v, u, grid, sensor)
 
-    cam = SensorMapInput("camera", hazard((1024, 1024), GeoGrid(0, 0, 1, 1024, 1024), "camera",
-                                          400, 4, 85.0),
-                         pose, SensorIntrinsics(73.3, 1024, 1024), altitude_m=ALTITUDE_M,
-                         frame="image")
+    image = ImageGrid(1024, 1024, SensorIntrinsics(73.3, 1024, 1024), pose)
+    cam = SensorMapInput("camera", hazard((1024, 1024), image, "camera", 400, 4, 85.0),
+                         pose, altitude_m=ALTITUDE_M)
     lidar_map = hazard((N, N), GeoGrid.centered(N, N, CELL_M), "lidar", 1500, 6, 0.0)
     lidar_map.value[N // 2 - 8:N // 2 + 8, N // 2 - 8:N // 2 + 8] = 0.0  # rock on the target
     lidar = SensorMapInput("lidar", lidar_map, pose, altitude_m=ALTITUDE_M)

@@ -56,9 +56,9 @@ STREAMS: dict[str, Stream] = {
     "camera.los_jitter": Stream(entropy=(0x717,), why="phases of the line-of-sight jitter "
                                 "tones over an exposure (landsight.renderers.optics)"),
     "camera.fixed_pattern": Stream(entropy=(0xF1ED,), why="PRNU and DSNU maps from the "
-                                   "camera's fpn_seed (landsight.renderers.noise)"),
+                                   "camera's fpn_seed (landsight.renderers.detector_noise)"),
     "camera.temporal_noise": Stream(entropy=(0x5E4D,), why="shot and read noise of one frame "
-                                    "(landsight.renderers.noise)"),
+                                    "(landsight.renderers.detector_noise)"),
     "scan.frame": Stream(why="a range scan's attitude jitter, then its range noise "
                          "(landsight.renderers.scan); the seed's own sequence"),
 }

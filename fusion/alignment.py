@@ -101,7 +101,7 @@ def nadir_resolution_m(sensor: SensorMapInput) -> float:
     A world-grid map keeps its cell size; an image-space map has ``h * pitch``, the
     ground size of one cell seen straight down from altitude ``h``.
     """
-    if sensor.frame == "ground":
+    if not sensor.in_image_space:
         return sensor.hazard.grid.cell_size_m
     return sensor.altitude_m * sensor.intrinsics.tan_pitch(sensor.hazard.grid.cols)
 
@@ -140,7 +140,7 @@ def measured_ground_z(sensors, elevation_layer: str = "elevation_m") -> float:
     sensors = check_inputs(sensors)
     samples = []
     for s in sensors:
-        if s.frame == "ground" and elevation_layer in s.hazard.layers and s.name != "truth":
+        if not s.in_image_space and elevation_layer in s.hazard.layers and s.name != "truth":
             layer = np.asarray(s.hazard.layers[elevation_layer], dtype=np.float64)
             ok = s.hazard.known & np.isfinite(layer)
             if ok.any():
@@ -160,7 +160,7 @@ def place_general(sensor: SensorMapInput, ground_z_m: float, method: Method = "n
     """
     h = sensor.hazard
     keep = set(h.layers) if layers is True else set(layers or ())
-    if sensor.frame == "image":
+    if sensor.in_image_space:
         placed = place_image_map(h.value, h.unknown, sensor.sensor_pose, sensor.intrinsics,
                                  ground_z_m, grid=grid, method=method, sensor=h.sensor,
                                  metadata=h.metadata)
@@ -296,16 +296,16 @@ def align(sensors, form: Form = "general", grid: GeoGrid | None = None,
         centroids = [m.grid.center_m for m in placed]
     else:
         # An image-space map goes straight onto a given common grid (one projection).
-        placed = [place_general(s, ground_z_m, per[s.name], grid if s.frame == "image" else None,
+        placed = [place_general(s, ground_z_m, per[s.name], grid if s.in_image_space else None,
                                 layers=layers) for s in sensors]
-        centroids = [boresight_centroid(s, ground_z_m) if s.frame == "image"
+        centroids = [boresight_centroid(s, ground_z_m) if s.in_image_space
                      else m.grid.center_m for s, m in zip(sensors, placed, strict=True)]
     centroids = np.asarray(centroids, dtype=np.float64)
     if grid is None:
         grid = common_grid(placed, tuple(centroids.mean(axis=0)), cell_size_m)
     maps = []
     for s, m in zip(sensors, placed, strict=True):
-        if form == "general" and s.frame == "image":
+        if form == "general" and s.in_image_space:
             # Project straight onto the common grid: one sampling step, not two.
             maps.append(m if m.grid == grid else
                         place_general(s, ground_z_m, per[s.name], grid, layers=layers))

@@ -3,71 +3,20 @@ it was taken (Howard & Seraji 2004, section II-D; docs/method.md sections 5 and 
 
 Every sensor is one :class:`SensorMapInput` in a list, so a fourth sensor is
 configuration (one more entry and its certainty rule set), not code.
-
-Pinhole model of a sensor (camera pixels, lidar and radar beams alike): the detector
-is a regular grid in *tangent* space, square cells, centred on the boresight. With
-``fov_deg`` the full field of view across the columns and ``cols`` columns, the tangent
-pitch of one cell is ``2 tan(fov/2) / cols``; cell ``(row, col)`` looks along
-
-    tan_right = (col + 0.5 - cols / 2) * pitch,   tan_up = (rows / 2 - row - 0.5) * pitch
-
-in the sensor frame of :mod:`landsight.scenes.pose` (image right = +col, image up = -row).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
-
-import numpy as np
 
 from landsight.core.errors import InputError, require_range
 from landsight.hazard.maps import HazardMap
+from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid, SensorIntrinsics
 from landsight.scenes.pose import Mount, Pose
 
-Frame = Literal["ground", "image"]
-
-
-@dataclass(frozen=True)
-class SensorIntrinsics:
-    """Field of view and detector size of a pinhole sensor (camera, lidar or radar).
-
-    Parameters
-    ----------
-    fov_deg : float
-        Full field of view across the columns, degrees, in (0, 170).
-    rows, cols : int
-        Pixels or beams of the detector, each >= 1. A map in image space may have a
-        different shape (a hazard map computed on windows): it is taken to span the same
-        field of view, see :meth:`tan_pitch`.
-    """
-
-    fov_deg: float
-    rows: int
-    cols: int
-
-    def __post_init__(self) -> None:
-        require_range("fov_deg", self.fov_deg, 0.0, 170.0, low_inclusive=False,
-                      high_inclusive=False)
-        if int(self.rows) < 1 or int(self.cols) < 1:
-            raise InputError("intrinsics", f"rows and cols must be >= 1, got "
-                                           f"{(self.rows, self.cols)}")
-        object.__setattr__(self, "rows", int(self.rows))
-        object.__setattr__(self, "cols", int(self.cols))
-        object.__setattr__(self, "fov_deg", float(self.fov_deg))
-
-    def tan_pitch(self, cols: int | None = None) -> float:
-        """Tangent-space size of one cell when the field of view is split in ``cols``
-        columns (default: the detector's own ``cols``)."""
-        n = self.cols if cols is None else int(cols)
-        return 2.0 * np.tan(np.radians(self.fov_deg) / 2.0) / n
-
-    def to_dict(self) -> dict:
-        return {"fov_deg": self.fov_deg, "rows": self.rows, "cols": self.cols}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> SensorIntrinsics:
-        return cls(float(d["fov_deg"]), int(d["rows"]), int(d["cols"]))
+#: The pinhole model lives with the image grid (landsight.scenes.image_grid).
+__all__ = ["SensorIntrinsics", "SensorMapInput", "check_inputs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,16 +28,18 @@ class SensorMapInput:
     name : str
         Sensor name (``"camera"``, ``"lidar"``, ``"radar"``, ...), unique within a fusion.
     hazard : HazardMap
-        The T-hazard map. With ``frame="ground"`` its grid is in world metres (lidar and
-        radar maps built from their own ranges); with ``frame="image"`` the array is in
-        the sensor's image layout (row 0 = image top) and its grid is ignored until the
-        map is placed on the ground (:func:`landsight.fusion.projection.place_image_map`).
+        The T-hazard map. On a :class:`~landsight.scenes.grid.GeoGrid` it is on the
+        ground, in world metres (lidar and radar maps built from their own ranges); on an
+        :class:`~landsight.scenes.image_grid.ImageGrid` it is in the sensor's image
+        layout (row 0 = image top) until it is placed on the ground
+        (:func:`landsight.fusion.projection.place_image_map`).
     pose : Pose
         Pose of the **spacecraft** reference origin (position in world metres and
         attitude). The sensor's own world pose is ``mount.sensor_pose(pose)``
         (:attr:`sensor_pose`).
-    intrinsics : SensorIntrinsics
-        Field of view and detector size.
+    intrinsics : SensorIntrinsics, optional
+        Field of view and detector size; an image-space map's come from its grid (given
+        here too, they must agree).
     mount : Mount
         Where the sensor sits on the spacecraft (the paper's o_x, o_y, theta_x, theta_y).
     altitude_m : float
@@ -97,8 +48,6 @@ class SensorMapInput:
     certainty_rules : str
         Name of the certainty rule set (``fusion/rules/<name>.toml``) or a path to a TOML
         file. Default: the sensor's name.
-    frame : {"ground", "image"}
-        Whether ``hazard`` is already on a world grid or still in image space.
     context : dict
         Extra scalar inputs of the certainty rule set, e.g. ``{"sun_elevation_deg": 12}``.
         Per-cell inputs come from layers of ``hazard`` with the input's name.
@@ -111,7 +60,6 @@ class SensorMapInput:
     mount: Mount = field(default_factory=Mount)
     altitude_m: float | None = None
     certainty_rules: str | None = None
-    frame: Frame = "ground"
     context: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -119,11 +67,16 @@ class SensorMapInput:
             raise InputError("name", "sensor name must be a non-empty string")
         if not isinstance(self.hazard, HazardMap):
             raise InputError(f"{self.name}.hazard", "must be a hazard.maps.HazardMap")
-        if self.frame not in ("ground", "image"):
-            raise InputError(f"{self.name}.frame", f"must be 'ground' or 'image', got "
-                                                   f"{self.frame!r}")
-        if self.frame == "image" and self.intrinsics is None:
-            raise InputError(f"{self.name}.intrinsics", "an image-space map needs intrinsics")
+        grid = self.hazard.grid
+        if isinstance(grid, ImageGrid):
+            if self.intrinsics is None:
+                object.__setattr__(self, "intrinsics", grid.intrinsics)
+            elif self.intrinsics != grid.intrinsics:
+                raise InputError(f"{self.name}.intrinsics", "differ from those of the image "
+                                                            f"grid: {grid.intrinsics}")
+        elif not isinstance(grid, GeoGrid):
+            raise InputError(f"{self.name}.hazard", "its grid must be a GeoGrid (ground) or an "
+                                                    f"ImageGrid (image), got {type(grid).__name__}")
         if self.altitude_m is None:
             object.__setattr__(self, "altitude_m", float(self.pose.z_m))
         require_range(f"{self.name}.altitude_m", self.altitude_m, 0.0, None,
@@ -131,6 +84,11 @@ class SensorMapInput:
         object.__setattr__(self, "altitude_m", float(self.altitude_m))
         if self.certainty_rules is None:
             object.__setattr__(self, "certainty_rules", self.name)
+
+    @property
+    def in_image_space(self) -> bool:
+        """Whether the map is still in the sensor's image layout (an ImageGrid)."""
+        return isinstance(self.hazard.grid, ImageGrid)
 
     @property
     def sensor_pose(self) -> Pose:

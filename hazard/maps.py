@@ -1,4 +1,4 @@
-"""The T-hazard map: a georeferenced grid of hazard values with an UNKNOWN mask.
+"""The T-hazard map: hazard values on a grid (ground or image pixels) with an UNKNOWN mask.
 
 Values follow the paper's display convention (Howard & Seraji 2004, Fig. 2):
 gray levels 0..255, 255 = safe (light), 0 = unsafe (black). Cells a sensor did
@@ -17,6 +17,7 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid
 
 HAZARD_MIN = 0.0
 HAZARD_MAX = 255.0
@@ -98,8 +99,9 @@ class HazardMap(UnknownMasked):
         Hazard 0..255 (255 safe). Under ``unknown`` the value is meaningless (set to 0).
     unknown : ndarray of bool, shape (rows, cols)
         True where the hazard is UNKNOWN.
-    grid : GeoGrid
-        Where the cells are.
+    grid : GeoGrid or ImageGrid
+        Where the cells are: on the ground, or (a camera map before fusion) the pixels of
+        an image (:mod:`landsight.scenes.image_grid`).
     sensor : str
         Which sensor (``"camera"``, ``"lidar"``, ``"radar"``, ``"fused"``, ``"truth"``...).
     layers : dict of str to ndarray (rows, cols)
@@ -111,7 +113,7 @@ class HazardMap(UnknownMasked):
 
     value: np.ndarray
     unknown: np.ndarray
-    grid: GeoGrid
+    grid: GeoGrid | ImageGrid
     sensor: str = "unknown"
     layers: dict = field(default_factory=dict)
     metadata: dict = field(default_factory=dict)

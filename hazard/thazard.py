@@ -25,6 +25,7 @@ from landsight.hazard.maps import HazardMap
 from landsight.hazard.rulebases import load_rule_base
 from landsight.hazard.terrain_features import terrain_features, window_cells
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid
 from landsight.scenes.terrain import Terrain
 
 #: Project default: the camera's intensity scale is this percentile of the valid pixels
@@ -161,20 +162,22 @@ def default_intensity_scale(intensity: np.ndarray, unknown: np.ndarray | None = 
     return scale
 
 
-def camera_hazard(intensity: np.ndarray, grid: GeoGrid, unknown: np.ndarray | None = None,
+def camera_hazard(intensity: np.ndarray, grid: GeoGrid | ImageGrid,
+                  unknown: np.ndarray | None = None,
                   window_px: int | tuple[int, int] | None = None, window_m: float | None = None,
                   rule_base: RuleBase | str | Path | None = None,
                   lander: LanderSpec | None = None, intensity_scale: float | None = None,
                   sensor: str = "camera", keep_strengths: bool = True,
                   chunk_cells: int = DEFAULT_CHUNK_CELLS) -> HazardMap:
-    """Camera T-hazard map from an image on a ground grid (paper II-C, eq. 1).
+    """Camera T-hazard map from an image (paper II-C, eq. 1).
 
     Parameters
     ----------
     intensity : ndarray (rows, cols)
         Gray image, one pixel per cell of ``grid`` (NaN = UNKNOWN).
-    grid : GeoGrid
-        Ground grid of the pixels.
+    grid : GeoGrid or ImageGrid
+        Ground grid of the pixels (an orthoimage), or the image's own pixel grid (a
+        camera frame before fusion places it; give ``window_px`` then).
     unknown : ndarray of bool, optional
         UNKNOWN pixels.
     window_px : int or (N, M), optional
@@ -198,6 +201,9 @@ def camera_hazard(intensity: np.ndarray, grid: GeoGrid, unknown: np.ndarray | No
     img = np.asarray(intensity, dtype=np.float64)
     grid.check_array(img, "intensity")
     if window_px is None:
+        if isinstance(grid, ImageGrid):
+            raise InputError("window_px", "an image-space map has no cell size in metres: "
+                                          "give the eq. 1 window in pixels")
         n = window_cells(lander.footprint_m if window_m is None else window_m, grid.cell_size_m)
         window_px = (n, n)
     if intensity_scale is None:

@@ -16,10 +16,11 @@ physically based frame:
   share of the disc each hit point sees.
 * Sensor chain (:func:`sensor_dn`): band radiance -> PSF (:mod:`landsight.renderers.optics`) ->
   exposure, fixed or auto (:mod:`landsight.renderers.exposure`) -> jitter blur over that exposure
-  -> expected signal -> detector noise (:mod:`landsight.renderers.noise`) -> ADC. Auto-exposure
-  meters the PSF-blurred image before the jitter blur (the jitter length depends on the
-  exposure; blur barely moves a high percentile). Without noise, optics and auto-exposure
-  the DN are exactly :func:`landsight.renderers.sensor_model.radiance_to_dn` of the radiance.
+  -> expected signal -> detector noise (:mod:`landsight.renderers.detector_noise`) -> ADC.
+  Auto-exposure meters the PSF-blurred image before the jitter blur (the jitter length
+  depends on the exposure; blur barely moves a high percentile). Without noise, optics and
+  auto-exposure the DN are exactly
+  :func:`landsight.renderers.sensor_model.radiance_to_dn` of the radiance.
 
 Determinism: the same scene, spp and seed give the same pixels. With one drjit thread
 renders are bit-identical across runs and processes; with two or more threads about
@@ -36,10 +37,10 @@ import numpy as np
 
 from landsight.core.errors import Bounds, InputError
 from landsight.renderers.backend import current_variant, mitsuba
+from landsight.renderers.detector_noise import NoiseModel, noisy_dn
 from landsight.renderers.exposure import ExposureControl, exposed_sensor
 from landsight.renderers.frame import CameraFrame
 from landsight.renderers.intrinsics import CameraModel
-from landsight.renderers.noise import NoiseModel, noisy_dn
 from landsight.renderers.optics import Optics, apply_jitter, apply_psf
 from landsight.renderers.scene import TerrainScene
 from landsight.renderers.sensor_model import SensorModel, band_radiance, expected_signal_dn

@@ -42,6 +42,8 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
 from landsight.renderers.mesh import MeshFrame
+from landsight.scenes.image_grid import ImageGrid, SensorIntrinsics
+from landsight.scenes.pose import Pose
 
 #: The channel names of a camera frame EXR, in order.
 CHANNELS = ("R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z",
@@ -143,6 +145,14 @@ class CameraFrame:
     def position_world_m(self) -> np.ndarray:
         """Hit points in the world frame, float64, shape (H, W, 3)."""
         return self.position_m.astype(np.float64) + self.scene_frame.offset
+
+    def image_grid(self) -> ImageGrid:
+        """The frame's pixel grid with the camera's intrinsics and pose, for maps computed
+        on the image (a T-hazard map before fusion places it)."""
+        cam, pose = self.metadata["camera"], self.metadata["pose"]
+        rows, cols = self.shape
+        return ImageGrid(rows, cols, SensorIntrinsics(float(cam["fov_x_deg"]), rows, cols),
+                         Pose.from_dict(pose))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, CameraFrame):

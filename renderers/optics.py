@@ -3,7 +3,7 @@
 The camera roughness of Howard & Seraji (2004, eq. 1) is a local standard deviation, so
 anything that smooths the image (the lens PSF, line-of-sight motion during the exposure -
 the paper's spacecraft vibration) lowers it. Both act on the band radiance before the
-detector (:mod:`landsight.renderers.noise`):
+detector (:mod:`landsight.renderers.detector_noise`):
 
 * PSF: Gaussian (``sigma_px``) or Airy, ``I(r) = [2 J1(x) / x]^2`` with
   ``x = 3.8317 r / r0`` and ``r0`` the radius of the first dark ring in pixels

@@ -3,9 +3,9 @@
 The chain is split into small steps so that the radiometric-fidelity stages slot in
 between them without touching callers (:func:`landsight.renderers.camera.sensor_dn`): the PSF
 and jitter blur of :mod:`landsight.renderers.optics` act on the band radiance, auto-exposure
-(:mod:`landsight.renderers.exposure`) sets ``exposure_s``, and :mod:`landsight.renderers.noise`
-replaces
-step 3 by shot/read/dark noise, fixed pattern and the full well before the ADC:
+(:mod:`landsight.renderers.exposure`) sets ``exposure_s``, and
+:mod:`landsight.renderers.detector_noise` replaces step 3 by shot/read/dark noise, fixed
+pattern and the full well before the ADC:
 
 1. :func:`band_radiance` - RGB radiance (W m^-2 sr^-1) to the sensor's single band
    (a weighted sum; default equal weights, a project choice for a panchromatic camera).

@@ -13,10 +13,10 @@ Every function here is pure: no Mitsuba variant is set and nothing touches the d
 from __future__ import annotations
 
 from landsight.renderers.camera import RenderSettings
+from landsight.renderers.detector_noise import NoiseModel
 from landsight.renderers.exposure import ExposureControl
 from landsight.renderers.intrinsics import CameraModel
 from landsight.renderers.lidar import LidarModel
-from landsight.renderers.noise import NoiseModel
 from landsight.renderers.optics import JitterModel, Optics
 from landsight.renderers.radar import RadarModel
 from landsight.renderers.sensor_model import SensorModel

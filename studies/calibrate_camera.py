@@ -196,13 +196,12 @@ def validate(data: Sequence[CameraData], doc: dict, lander: LanderSpec) -> dict:
     """Landable-call scores per kind through :func:`landsight.hazard.thazard.camera_hazard`."""
     from landsight.hazard.fuzzy.rules import RuleBase
     from landsight.hazard.thazard import camera_hazard
-    from landsight.scenes.grid import GeoGrid
 
     per = []
     for x in data:
         frame = x.image
         rb = RuleBase.from_dict(doc, params={"intensity_scale": x.scale})
-        hz = camera_hazard(frame.dn, GeoGrid(0.0, 0.0, 1.0, *frame.shape),
+        hz = camera_hazard(frame.dn, frame.image_grid(),
                            unknown=~frame.valid, window_px=x.window_px, lander=lander,
                            rule_base=rb, intensity_scale=x.scale, keep_strengths=False)
         per.append((x.case, score(landable(hz.value, hz.unknown, x.footprint_px), x)))

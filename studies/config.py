@@ -20,15 +20,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import (
     AliasChoices,
-    BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
     model_validator,
 )
 
-from landsight.core.errors import Bounds, InputError
+from landsight.core.errors import InputError
 from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
 from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
 from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
@@ -36,47 +34,24 @@ from landsight.renderers.lidar import DIVERGENCE_MRAD_RANGE, LidarModel
 from landsight.renderers.radar import BEAMWIDTH_DEG_RANGE, RadarModel
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
 from landsight.scenes.surface import REFLECTANCE_MODELS
+from landsight.studies.config_types import Angle, Finite, PositiveFloat, Strict, default_of, within
 from landsight.studies.provenance import config_hash
 from landsight.studies.validation import format_validation_error
 
 SCHEMA_VERSION = 1
 
 
-class _Strict(BaseModel):
-    # strict: a TOML string or boolean is never read as a number ("80", true)
-    # allow_inf_nan: no key of a study takes NaN or an infinity (TOML can write both)
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True,
-                              allow_inf_nan=False)
-
-
-def _within(bounds: Bounds, kind: type = int):
-    """A number in a model's declared :class:`~landsight.core.errors.Bounds` (the range is
-    defined where the model is)."""
-    limits = {}
-    if bounds.low is not None:
-        limits["ge" if bounds.low_inclusive else "gt"] = bounds.low
-    if bounds.high is not None:
-        limits["le" if bounds.high_inclusive else "lt"] = bounds.high
-    return Annotated[kind, Field(**limits)]
-
-
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-#: A position or offset in metres: any finite number (NaN or inf would fail a sample later).
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Angle = Annotated[float, Field(ge=-180, le=180)]
-
-
-class TerrainConfig(_Strict):
+class TerrainConfig(Strict):
     """A procedural terrain (``kind`` + ``seed``) or a real DEM (``dem``), not both."""
 
     kind: Literal[TERRAIN_KINDS] = "default"
     dem: str | None = None
     seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
-    size_cells: _within(SIZE_CELLS_RANGE) = 256
+    size_cells: within(SIZE_CELLS_RANGE) = 256
     cell_size_m: Annotated[float, Field(gt=0, le=100)] = 0.5
 
 
-class LanderConfig(_Strict):
+class LanderConfig(Strict):
     """The lander (:class:`landsight.hazard.lander.LanderSpec`): a preset, then any field given
     here.
 
@@ -120,7 +95,7 @@ class LanderConfig(_Strict):
         return LanderSpec(**fields)
 
 
-class SunConfig(_Strict):
+class SunConfig(Strict):
     elevation_deg: Annotated[float, Field(gt=0, le=90)] = 30.0
     azimuth_deg: Annotated[float, Field(ge=0, lt=360)] = 135.0
     irradiance_w_m2: PositiveFloat = 586.2
@@ -130,7 +105,7 @@ class SunConfig(_Strict):
     distance_au: Annotated[float, Field(gt=0, le=100)] = 1.524
 
 
-class SpacecraftConfig(_Strict):
+class SpacecraftConfig(Strict):
     """Spacecraft reference origin above the terrain, and its attitude."""
 
     altitude_m: Annotated[float, Field(gt=0, le=20000)] = 200.0
@@ -142,7 +117,7 @@ class SpacecraftConfig(_Strict):
     attitude_jitter_deg: Annotated[float, Field(ge=0, le=10)] = 0.0
 
 
-class MountConfig(_Strict):
+class MountConfig(Strict):
     """Sensor mounting on the spacecraft (the paper's o_x, o_y, theta_x, theta_y)."""
 
     offset_x_m: Finite = 0.0
@@ -153,14 +128,14 @@ class MountConfig(_Strict):
     yaw_deg: Angle = 0.0
 
 
-class CameraConfig(_Strict):
-    resolution_px: _within(RESOLUTION_PX_RANGE) = 512
+class CameraConfig(Strict):
+    resolution_px: within(RESOLUTION_PX_RANGE) = 512
     fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
     ifov_mrad: Annotated[float, Field(gt=0, le=100)] | None = None
-    spp: _within(SPP_RANGE) = 16
+    spp: within(SPP_RANGE) = 16
     integrator: Literal["direct", "path"] = "direct"
     #: Path length of the "path" integrator (3 = one bounce of interreflection).
-    max_depth: _within(MAX_DEPTH_RANGE) = 3
+    max_depth: within(MAX_DEPTH_RANGE) = 3
     albedo: Annotated[float, Field(ge=0, le=1)] = 0.25
     window_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
@@ -225,23 +200,18 @@ class CameraConfig(_Strict):
         return self
 
 
-def _default(model: type, name: str) -> Any:
-    """A model's own default for one of its fields (the config repeats no number)."""
-    return model.__dataclass_fields__[name].default
-
-
-class LidarConfig(_Strict):
+class LidarConfig(Strict):
     """The lidar (:class:`landsight.renderers.lidar.LidarModel`; its ranges and defaults)."""
 
-    beams: _within(BEAM_RANGES["rows"]) = _default(LidarModel, "rows")
-    fov_deg: _within(BEAM_RANGES["fov_x_deg"], float) | None = None
-    divergence_mrad: _within(DIVERGENCE_MRAD_RANGE, float) = _default(LidarModel,
+    beams: within(BEAM_RANGES["rows"]) = default_of(LidarModel, "rows")
+    fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
+    divergence_mrad: within(DIVERGENCE_MRAD_RANGE, float) = default_of(LidarModel,
                                                                        "divergence_mrad")
-    subrays: _within(BEAM_RANGES["subrays"]) = _default(LidarModel, "subrays")
-    noise_m: _within(BEAM_RANGES["noise_m"], float) = _default(LidarModel, "noise_m")
+    subrays: within(BEAM_RANGES["subrays"]) = default_of(LidarModel, "subrays")
+    noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(LidarModel, "noise_m")
     #: ``return_mode`` is its former name, still accepted
     range_mode: Literal[LidarModel.RANGE_MODES] = Field(
-        _default(LidarModel, "range_mode"),
+        default_of(LidarModel, "range_mode"),
         validation_alias=AliasChoices("range_mode", "return_mode"))
     cell_size_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
@@ -250,21 +220,21 @@ class LidarConfig(_Strict):
     roughness_beyond_noise: bool = True
 
 
-class RadarConfig(_Strict):
+class RadarConfig(Strict):
     """The radar (:class:`landsight.renderers.radar.RadarModel`; its ranges and defaults)."""
 
-    beams: _within(BEAM_RANGES["rows"]) = _default(RadarModel, "rows")
-    fov_deg: _within(BEAM_RANGES["fov_x_deg"], float) | None = None
-    beamwidth_deg: _within(BEAMWIDTH_DEG_RANGE, float) = _default(RadarModel, "beamwidth_deg")
-    subrays: _within(BEAM_RANGES["subrays"]) = _default(RadarModel, "subrays")
-    noise_m: _within(BEAM_RANGES["noise_m"], float) = _default(RadarModel, "noise_m")
-    range_mode: Literal[RadarModel.RANGE_MODES] = _default(RadarModel, "range_mode")
+    beams: within(BEAM_RANGES["rows"]) = default_of(RadarModel, "rows")
+    fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
+    beamwidth_deg: within(BEAMWIDTH_DEG_RANGE, float) = default_of(RadarModel, "beamwidth_deg")
+    subrays: within(BEAM_RANGES["subrays"]) = default_of(RadarModel, "subrays")
+    noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(RadarModel, "noise_m")
+    range_mode: Literal[RadarModel.RANGE_MODES] = default_of(RadarModel, "range_mode")
     cell_size_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     roughness_beyond_noise: bool = True
 
 
-class SensorsConfig(_Strict):
+class SensorsConfig(Strict):
     """One section per sensor; a sensor added here (and to
     :data:`landsight.studies.sensing.SENSORS`) may appear in a suite."""
 
@@ -277,7 +247,7 @@ class SensorsConfig(_Strict):
 SENSOR_NAMES = tuple(SensorsConfig.model_fields)
 
 
-class RulesConfig(_Strict):
+class RulesConfig(Strict):
     """Terrain rule bases per sensor by name (shipped TOML in hazard/rules) or path, and
     the family of certainty rules (fusion/rules).
 
@@ -293,7 +263,7 @@ class RulesConfig(_Strict):
     fusion_form: Literal["literal", "general"] = "literal"
 
 
-class FusionConfig(_Strict):
+class FusionConfig(Strict):
     """Common grid and placement of the fusion.
 
     ``cell_size_m = None`` is the paper's choice (the coarsest sensor's cells); the
@@ -305,7 +275,7 @@ class FusionConfig(_Strict):
     resample: Literal["nearest", "area"] = "nearest"
 
 
-class SiteConfig(_Strict):
+class SiteConfig(Strict):
     """Site selection (:mod:`landsight.fusion.site`).
 
     ``rule = "footprint"`` (default) asks the whole lander footprint to be safe and
@@ -322,7 +292,7 @@ class SiteConfig(_Strict):
     strict: bool = False
 
 
-class OutputConfig(_Strict):
+class OutputConfig(Strict):
     """What the dataset files look like (not what is computed: metrics do not depend on it)."""
 
     #: EXR compression of every product (see :data:`landsight.core.exr.COMPRESSIONS`, all lossless).
@@ -332,7 +302,7 @@ class OutputConfig(_Strict):
     exr_compression: Literal["none", "rle", "zips", "zip", "piz", "zstd"] = "none"
 
 
-class DescentConfig(_Strict):
+class DescentConfig(Strict):
     """A descent: the spacecraft images the terrain at every step on its way down.
 
     Altitude falls at ``descent_rate_m_s`` from ``start_altitude_m`` to
@@ -370,7 +340,7 @@ class DescentConfig(_Strict):
         return alts + [self.end_altitude_m]
 
 
-class RangeSpec(_Strict):
+class RangeSpec(Strict):
     start: float
     stop: float
     num: Annotated[int, Field(ge=1, le=100000)] | None = None
@@ -398,7 +368,7 @@ class RangeSpec(_Strict):
         return [self.start + i * self.step for i in range(max(n, 0))]
 
 
-class StudyConfig(_Strict):
+class StudyConfig(Strict):
     """A whole study: the base sample plus the sweep."""
 
     schema_version: Literal[1] = SCHEMA_VERSION

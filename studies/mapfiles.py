@@ -38,12 +38,34 @@ from landsight.hazard.elevation_map import ElevationMap
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid, SensorIntrinsics
+from landsight.scenes.pose import Pose
 
 #: Channels of a fused-map EXR.
 FUSED_CHANNELS = ("H", "B", "unknown")
 
 
 # --- hazard maps ----------------------------------------------------------------------------
+def map_grid(meta: dict) -> GeoGrid | ImageGrid:
+    """The grid recorded in a map file's header: a ground grid, or an image's pixel grid
+    (``"kind": "image"``; files of earlier versions said so in their metadata instead)."""
+    d = meta["grid"]
+    legacy = meta.get("metadata", {})
+    try:
+        if d.get("kind") == "image":
+            return ImageGrid.from_dict(d)
+        if legacy.get("frame") == "image":
+            return ImageGrid(int(d["rows"]), int(d["cols"]),
+                             SensorIntrinsics.from_dict(legacy["intrinsics"]),
+                             Pose.from_dict(legacy["sensor_pose"]))
+        return GeoGrid.from_dict(d)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError("grid", f"malformed grid in the header ({exc.__class__.__name__}: "
+                                 f"{exc}); an image-space map needs its intrinsics and "
+                                 "sensor_pose") from None
+
+
+
 def write_hazard_map(path: str | os.PathLike, hazard: HazardMap, value_channel: str = "T",
                      compression: str = DEFAULT_COMPRESSION) -> Path:
     """Write a hazard map as EXR: ``value_channel``, ``unknown`` and the layers; grid and
@@ -95,7 +117,11 @@ def read_hazard_map(path: str | os.PathLike, value_channel: str | None = None) -
         raise InputError(str(path), f"has no channel {name!r} (channels: {sorted(ch)})")
     unknown = ch.pop("unknown", np.zeros_like(ch[name])) > 0.5
     value = ch.pop(name)
-    return HazardMap(value=value, unknown=unknown, grid=GeoGrid.from_dict(meta["grid"]),
+    try:
+        grid = map_grid(meta)
+    except InputError as exc:
+        raise InputError(str(path), exc.message) from None
+    return HazardMap(value=value, unknown=unknown, grid=grid,
                      sensor=meta.get("sensor", "unknown"), layers=ch,
                      metadata=meta.get("metadata", {}))
 

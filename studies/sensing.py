@@ -44,7 +44,7 @@ def _odd(n: float) -> int:
 
 def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
     from landsight.fusion.certainty import rule_set_name
-    from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+    from landsight.fusion.sensors import SensorMapInput
     from landsight.hazard.thazard import camera_hazard
     from landsight.renderers.camera import render_frame
     from landsight.renderers.frame import write_frame, write_preview_png
@@ -62,7 +62,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
     gsd_m = config.spacecraft.altitude_m * cam.ifov_mrad * 1e-3
     window_px = _odd((cc.window_m or lander.footprint_m) / gsd_m)
-    image_grid = GeoGrid(0.0, 0.0, 1.0, *frame.shape)  # image space until fusion places it
+    image_grid = frame.image_grid()
     try:
         hz = camera_hazard(frame.dn, image_grid, unknown=~frame.valid,
                            window_px=window_px, lander=lander, sensor="camera",
@@ -74,16 +74,10 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
         if exc.field in key:
             raise InputError(key[exc.field], exc.message) from None
         raise
-    intr = SensorIntrinsics(cam.fov_x_deg, *frame.shape)
-    hz = type(hz)(value=hz.value, unknown=hz.unknown, grid=hz.grid, sensor="camera",
-                  layers=hz.layers, metadata={**hz.metadata, "frame": "image",
-                                              "sensor_pose": pose.to_dict(),
-                                              "intrinsics": intr.to_dict()})
     write_hazard_map(sdir / "camera_hazard.exr", hz, compression=config.output.exr_compression)
-    inp = SensorMapInput("camera", hz, pose=sc_pose, intrinsics=intr, mount=mount,
+    inp = SensorMapInput("camera", hz, pose=sc_pose, mount=mount,
                          altitude_m=config.spacecraft.altitude_m,
                          certainty_rules=rule_set_name("camera", config.rules.certainty),
-                         frame="image",
                          context={"sun_elevation_deg": config.sun.elevation_deg})
     return inp, frame
 

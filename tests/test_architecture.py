@@ -120,7 +120,12 @@ def test_nothing_imports_the_bare_folder_names():
         for target in _imports("x", path):
             if target.split(".")[0] in bare:
                 bad.append(f"{path.relative_to(ROOT)}: {target}")
-    assert not bad, "imports by the folder name instead of landsight.*: " + "; ".join(bad[:10])
+    # nor runs them as modules (that would import the folder, not the installed package)
+    run_bare = re.compile(r"""-m["']?,?\s*["']?(core|scenes|renderers|hazard|fusion|studies)\b""")
+    for path in [*files, ROOT / "Makefile", *ROOT.glob("*.md"), *ROOT.glob("docs/*.md")]:
+        bad += [f"{path.relative_to(ROOT)}: {m.group(0)}" for m in run_bare.finditer(
+            path.read_text())]
+    assert not bad, "the folder name instead of landsight.*: " + "; ".join(bad[:10])
 
 
 def test_hazard_and_fusion_do_no_file_io():

@@ -28,7 +28,7 @@ def small_machine(monkeypatch):
     (["render", "--terrain", "default", "--terrain-size", "16384"], "--terrain-size"),
     (["scan", "lidar", "--terrain", "flat", "--terrain-size", "16384"], "--terrain-size"),
     (["scan", "lidar", "--terrain", "flat", "--terrain-size", "64", "--cell-size", "1e-6"],
-     "--cell-size"),
+     "--map-cell-size"),
     (["truth", "--terrain", "flat", "--terrain-size", "8192"], "--terrain-size"),
 ])
 def test_too_big_for_memory(tmp_path, capsys, small_machine, argv, option):
@@ -50,7 +50,7 @@ def test_select_footprint_and_fuse_cell_size(tmp_path, capsys, small_machine):
     out = tmp_path / "fused"
     assert main(["fuse", str(tmp_path), "--altitude", "100", "--cell-size", "1e-5",
                  "--out", str(out)]) == 2
-    assert "--cell-size: a common grid" in capsys.readouterr().err and not out.exists()
+    assert "--grid-cell-size: a common grid" in capsys.readouterr().err and not out.exists()
 
 
 def test_jitter_longer_than_the_image(tmp_path, capsys):

@@ -6,11 +6,12 @@ Input files: in every ``DIR`` given, each ``*.exr`` whose landsight header has a
 files whose sensor is ``fused``, ``truth`` or ``unknown`` and files without a grid (raw
 frames, scans) are skipped. Two maps of the same sensor are an error.
 
-A map is on the ground (world grid) unless its metadata says ``"frame": "image"``; an
-image-space map then needs ``"sensor_pose"`` (a :class:`landsight.scenes.pose.Pose` dict) and
-``"intrinsics"`` (``fov_deg``, ``rows``, ``cols``) in its metadata, and is projected onto
-the ground plane the active sensors measured (median of their ``elevation_m`` layers),
-or else ``sensor_pose.z_m - altitude``.
+A map is on the ground (world grid) unless its header's grid is an image grid
+(:class:`landsight.scenes.image_grid.ImageGrid`: ``"kind": "image"`` with the sensor's
+``intrinsics`` and ``sensor_pose``; files of earlier versions said ``"frame": "image"``
+in their metadata). An image-space map is projected onto the ground plane the active
+sensors measured (median of their ``elevation_m`` layers), or else
+``sensor_pose.z_m - altitude``.
 
 Certainty rules: ``--certainty-rules paper`` (the paper's altitude rules, one set per
 sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and, where the
@@ -110,7 +111,8 @@ def _check_overlap(maps) -> None:
 def run(args) -> int:
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.multisensor import fuse_sensors
-    from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
+    from landsight.fusion.sensors import SensorMapInput
+    from landsight.scenes.image_grid import ImageGrid
     from landsight.scenes.pose import Pose
     from landsight.studies.mapfiles import read_hazard_map, write_fused_map, write_fused_png
 
@@ -147,17 +149,11 @@ def run(args) -> int:
         alt = require_range("--altitude", alt, 0.0, None, low_inclusive=False)
         rules = extra_rules.get(hm.sensor, rule_set_name(hm.sensor, args.certainty_rules))
         context = {"sun_elevation_deg": sun} if sun is not None else {}
-        if meta.get("frame", "ground") == "image":
-            try:
-                pose = Pose.from_dict(meta["sensor_pose"])
-                intr = SensorIntrinsics.from_dict(meta["intrinsics"])
-            except (KeyError, TypeError, ValueError) as exc:
-                raise InputError(str(f), f"image-space map needs sensor_pose and intrinsics "
-                                         f"in its metadata ({exc})") from None
+        if isinstance(hm.grid, ImageGrid):
+            pose = hm.grid.sensor_pose
             image_grounds.append(pose.z_m - alt)
-            sensors.append(SensorMapInput(hm.sensor, hm, pose, intr, altitude_m=alt,
-                                          certainty_rules=rules, frame="image",
-                                          context=context))
+            sensors.append(SensorMapInput(hm.sensor, hm, pose, altitude_m=alt,
+                                          certainty_rules=rules, context=context))
         else:
             if "elevation_m" in hm.layers:
                 layer = np.asarray(hm.layers["elevation_m"], dtype=np.float64)
@@ -167,7 +163,7 @@ def run(args) -> int:
             sensors.append(SensorMapInput(hm.sensor, hm, Pose(cx, cy, alt), altitude_m=alt,
                                           certainty_rules=rules, context=context))
     ground_maps = [(f, s.hazard) for f, s in zip(files, sensors, strict=True)
-                   if s.frame != "image"]
+                   if not s.in_image_space]
     if not args.allow_disjoint:
         _check_overlap(ground_maps)
     if cell is not None and ground_maps:
@@ -178,7 +174,7 @@ def run(args) -> int:
         require_memory("--grid-cell-size", 8 * (4 + 3 * len(sensors)) * (w / cell + 1) *
                        (h / cell + 1), f"a common grid of {w:.4g} x {h:.4g} m at {cell:g} m")
     ground = None
-    if any(s.frame == "image" for s in sensors):
+    if any(s.in_image_space for s in sensors):
         samples = np.concatenate(elevations) if elevations else np.array([])
         ground = float(np.median(samples)) if samples.size else float(np.median(image_grounds))
     fm = fuse_sensors(sensors, form=args.form, placement=args.placement, methods=args.resample,

@@ -27,9 +27,9 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.renderers.camera import SPP_RANGE, RenderSettings
+from landsight.renderers.detector_noise import NoiseModel
 from landsight.renderers.exposure import ExposureControl
 from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE, CameraModel
-from landsight.renderers.noise import NoiseModel
 from landsight.renderers.optics import Optics
 from landsight.renderers.sensor_model import SensorModel
 from landsight.scenes.pose import Attitude

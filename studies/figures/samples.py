@@ -94,6 +94,7 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
     """Paper Figs. 3 and 11-13 for one sample: image, T-hazard maps, F-hazard, truth."""
     from landsight.core.exr import read_exr
     from landsight.scenes.grid import GeoGrid
+    from landsight.scenes.image_grid import ImageGrid
     from landsight.studies.mapfiles import read_hazard_map
 
     rec = res.records[i]
@@ -126,12 +127,13 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
             continue
         hm = read_hazard_map(f)
         # the camera map stays in image space until fusion places it (no world extent)
-        image_space = hm.metadata.get("frame") == "image"
+        image_space = isinstance(hm.grid, ImageGrid)
         blind = bool(np.all(hm.unknown))
         add(MapPanel(f"{s} T-hazard" + (" (image)" if image_space else "")
                      + ("\n(saw nothing)" if blind else ""), hm.value, kind="hazard",
                      unknown=hm.unknown, extent=None if image_space else extent_of(hm.grid)),
-            f"{s} T-hazard", f.name, "T", hm.value, hm.grid)
+            # an image-space map has no ground origin or cell size to report
+            f"{s} T-hazard", f.name, "T", hm.value, None if image_space else hm.grid)
     suite = "+".join(sensors)
     view = None
     if (sdir / "fused.exr").is_file():

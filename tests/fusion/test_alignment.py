@@ -20,21 +20,25 @@ from landsight.fusion.projection import image_footprint, place_image_map
 from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid
 from landsight.scenes.pose import Attitude, Mount, Pose
 
 H = 500.0  # spacecraft height above the ground plane z = 0
 
 
-def _image_map(rows=16, cols=16, seed=0, sensor="camera"):
+def _image_map(rows=16, cols=16, seed=0, sensor="camera", fov=40.0):
     v = np.random.default_rng(seed).uniform(0, 255, (rows, cols)).astype(np.float32)
-    return HazardMap(v, np.zeros((rows, cols), bool), GeoGrid(0, 0, 1, rows, cols), sensor=sensor)
+    grid = ImageGrid(rows, cols, SensorIntrinsics(fov, rows, cols))
+    return HazardMap(v, np.zeros((rows, cols), bool), grid, sensor=sensor)
 
 
 def _camera(pose=None, mount=None, fov=40.0, hm=None, name="camera"):
-    hm = hm if hm is not None else _image_map(sensor=name)
-    return SensorMapInput(name, hm, pose or Pose(10.0, 20.0, H),
-                          SensorIntrinsics(fov, hm.grid.rows, hm.grid.cols),
-                          mount or Mount(), altitude_m=H, frame="image")
+    hm = hm if hm is not None else _image_map(sensor=name, fov=fov)
+    rows, cols = hm.value.shape
+    intrinsics = SensorIntrinsics(fov, rows, cols)
+    hm = HazardMap(hm.value, hm.unknown, ImageGrid(rows, cols, intrinsics), sensor=hm.sensor)
+    return SensorMapInput(name, hm, pose or Pose(10.0, 20.0, H), intrinsics,
+                          mount or Mount(), altitude_m=H)
 
 
 def test_eqs_2_3_closed_form():
@@ -174,8 +178,11 @@ def test_align_rejects_bad_configuration():
         align([s], methods={"lidar": "area"})
     with pytest.raises(InputError):
         align([s, _camera()])  # duplicate names
-    with pytest.raises(InputError):
-        SensorMapInput("camera", s.hazard, frame="image")  # image map without intrinsics
+    assert s.in_image_space and SensorMapInput("camera", s.hazard).intrinsics == s.intrinsics
+    with pytest.raises(InputError, match="differ from those of the image grid"):
+        SensorMapInput("camera", s.hazard, intrinsics=SensorIntrinsics(41.0, 16, 16))
+    ground = HazardMap(s.hazard.value, s.hazard.unknown, GeoGrid(0, 0, 1, 16, 16))
+    assert not SensorMapInput("lidar", ground).in_image_space
 
 
 def test_homography_warp_equals_explicit_projection():

@@ -9,6 +9,7 @@ from landsight.fusion.multisensor import fuse_sensors
 from landsight.fusion.sensors import SensorIntrinsics, SensorMapInput
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
+from landsight.scenes.image_grid import ImageGrid
 from landsight.scenes.pose import Pose
 
 # A fourth sensor (an infrared camera, the paper's "future research") with its own rule set.
@@ -35,9 +36,9 @@ def test_four_sensors_with_an_image_space_camera(tmp_path):
     pose = Pose(0.0, 0.0, 100.0)
     # Camera in image space, nadir at 100 m with a field of view spanning exactly 8 m.
     fov = 2 * np.degrees(np.arctan(4.0 / 100.0))
+    image = ImageGrid(8, 8, SensorIntrinsics(fov, 8, 8), pose)
     cam = SensorMapInput("camera", HazardMap(np.full((8, 8), 255.0), np.zeros((8, 8), bool),
-                                             GeoGrid(0, 0, 1, 8, 8), "camera"),
-                         pose, SensorIntrinsics(fov, 8, 8), altitude_m=100.0, frame="image")
+                                             image, "camera"), pose, altitude_m=100.0)
     lidar = SensorMapInput("lidar", HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool),
                                               grid, "lidar"), pose, altitude_m=100.0)
     radar = SensorMapInput("radar", HazardMap(np.full((8, 8), 85.0), np.zeros((8, 8), bool),

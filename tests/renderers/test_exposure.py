@@ -42,8 +42,8 @@ def test_limits_black_frames_and_fixed_mode():
 
 def test_low_sun_frame_is_usable_with_auto_exposure(variant):
     from landsight.renderers.camera import RenderSettings, render_frame
+    from landsight.renderers.detector_noise import NoiseModel
     from landsight.renderers.intrinsics import CameraModel
-    from landsight.renderers.noise import NoiseModel
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
     from landsight.scenes.procedural import generate

@@ -105,16 +105,18 @@ def test_bad_study_writes_nothing(tmp_path, capsys, tiny_study):
 def test_sigkill_midway_then_resume(tmp_path, tiny_study):
     """Killed twice at different points, with a second run refused while the first one
     writes: every finished sample survives, none is recomputed, the rerun completes."""
-    elevations = [float(e) for e in range(10, 70, 5)]  # 12 samples
+    # 24 samples: enough that the refused second run (a few seconds of start-up) cannot
+    # outlast the first run on a fast machine
+    elevations = [10.0 + 2.5 * k for k in range(24)]
     text = tiny_study(sweep=f'"sun.elevation_deg" = {elevations}')
     text = text.replace("resolution_px = 48\nspp = 2", "resolution_px = 160\nspp = 8")
     study = _write_study(tmp_path, text)
     out = tmp_path / "k"
-    cmd = [sys.executable, "-m", "studies", "run", str(study), "--out", str(out),
+    cmd = [sys.executable, "-m", "landsight.studies", "run", str(study), "--out", str(out),
            "--workers", "1", "--no-progress"]
     before: dict = {}
     rng = random.Random(7)  # kill points: after a few records, then a random moment
-    for kill, after_records in enumerate((2, 5)):
+    for kill, after_records in enumerate((2, 14)):
         proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL, start_new_session=True)
         deadline = time.time() + 240

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.renderers.noise import NoiseModel, fixed_pattern, noisy_dn
+from landsight.renderers.detector_noise import NoiseModel, fixed_pattern, noisy_dn
 from landsight.renderers.sensor_model import SensorModel
 
 SHAPE = (256, 256)
