@@ -128,6 +128,10 @@ def lander_contact(surface_m: np.ndarray, cell_size_m: float, lander: LanderSpec
     geo = contact_geometry(lander, cell_size_m)
     z = np.where(unk, 0.0, z)  # never read for a known cell (reach covers every offset)
     out_unknown = reach_unknown(unk, geo.reach_cells)
+    if out_unknown.all():  # e.g. a map smaller than the lander: no cell can be evaluated
+        nan = np.full(z.shape, np.nan)
+        return ContactMaps(tilt_deg=nan, protrusion_m=nan.copy(), unknown=out_unknown,
+                           safe=np.zeros(z.shape, bool), lander=lander, geometry=geo)
     padmax = pad_contact_heights(z, geo)
     tilt, prot = tilt_and_protrusion(z, padmax, out_unknown, geo, PLANE_TOLERANCE_M)
     safe = ~out_unknown & (tilt <= lander.slope_limit_deg) & (prot <= lander.obstacle_limit_m)

@@ -215,3 +215,11 @@ def test_too_coarse_grid_is_an_input_error():
         lander_contact(np.zeros((5, 5)), 0.0)
     with pytest.raises(InputError, match="unknown"):
         lander_contact(np.zeros((5, 5)), 0.1, unknown=np.zeros((4, 4), bool))
+
+
+def test_a_map_smaller_than_the_lander_is_all_unknown():
+    """No cell of a map narrower than the lander's reach can hold it: UNKNOWN, not a crash."""
+    for shape in ((2, 2), (8, 8), (200, 3)):
+        cm = lander_contact(np.zeros(shape), 0.2, LanderSpec())
+        assert cm.unknown.all() and not cm.safe.any()
+        assert np.isnan(cm.tilt_deg).all() and np.isnan(cm.protrusion_m).all()
