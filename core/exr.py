@@ -22,15 +22,15 @@ from landsight.core.errors import InputError
 
 META_ATTRIBUTE = "landsight"
 
-#: EXR compressions by name (all lossless for float32 and uint32 channels). Measured on a
-#: 15-channel 512 x 512 camera frame on one core: "none" 11 ms / 15.7 MB, "rle" 38 ms /
-#: 13.3 MB, "zstd" 109 ms / 5.4 MB, "zips" 142 ms / 8.3 MB, "zip" 156 ms / 7.6 MB, "piz"
-#: 273 ms / 9.0 MB (a 16 spp render of the same frame takes about 160 ms).
+#: EXR compressions by name (all lossless for float32 and uint32 channels). On a camera
+#: frame's float noise "none" writes fastest and largest, "zstd" smallest; the ZIP and PIZ
+#: kinds cost about as much as rendering the frame (times: ``benchmarks/README.md``).
 COMPRESSIONS = {"none": "NO_COMPRESSION", "rle": "RLE_COMPRESSION", "zips": "ZIPS_COMPRESSION",
                 "zip": "ZIP_COMPRESSION", "piz": "PIZ_COMPRESSION",
                 "zstd": "ZSTD_COMPRESSION"}
 #: The compression of :func:`write_exr` unless told otherwise (single products: small
-#: files matter more than 0.1 s); studies choose theirs (``output.exr_compression``).
+#: files matter more than a fraction of a second); studies choose theirs
+#: (``output.exr_compression``).
 DEFAULT_COMPRESSION = "zip"
 
 

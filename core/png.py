@@ -1,8 +1,8 @@
 """8-bit PNG previews, written atomically (a temporary file renamed into place).
 
 Previews are for people, not for analysis (the EXR products hold the data), so they use
-zlib level 1 and the "up" row filter: a 512 x 512 camera preview encodes in about 4 ms
-instead of 12 ms (OpenCV's default level 3 with adaptive filters) for 5 % more bytes.
+zlib level 1 and the "up" row filter: several times faster than OpenCV's default (level
+3 with adaptive filters) for a few per cent more bytes.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 :func:`percentile` is ``numpy.percentile`` (its default linear interpolation between
 order statistics, Hyndman & Fan type 7) for any array; for integer images such as a
 camera's DN it reads the two order statistics off a histogram instead of partially
-sorting the pixels: one pass, about five times faster on a 512 x 512 frame.
+sorting the pixels: one pass instead of a partial sort (``benchmarks/``).
 """
 
 from __future__ import annotations

@@ -21,12 +21,12 @@ so new frames reuse the compiled kernels. In scalar variants the same model runs
 numpy over :meth:`landsight.renderers.scene.TerrainScene.ray_intersect` (a per-ray loop:
 correct but slow, meant for small scans).
 
-Cost (``benchmarks/bench_sensors.py``, 2 cores): the ray kernel of a 256 x 256 x 16
-lidar scan (14 ms) costs about what ``scene.ray_intersect`` of the same rays costs with
-``t`` and ``n`` evaluated, 1.24 times the distance-only trace (the normal gather, power
-and reductions); the measurement, the product and the gridding of 65 536 beams add about
-2.5 ms, 1.1-1.2 times that call in all. The radar's wide bundles cost the tracer far more
-per ray, so its extra work hardly shows.
+Cost (measured by ``benchmarks/bench_sensors.py``, figures in ``benchmarks/README.md``):
+the ray kernel of a lidar scan costs about what ``scene.ray_intersect`` of the same rays
+costs with ``t`` and ``n`` evaluated, a little more than the distance-only trace (the
+normal gather, power and reductions); the measurement, the product and the gridding add
+a small share. The radar's wide bundles cost the tracer far more per ray, so its extra
+work hardly shows.
 
 Per sub-ray ``s`` of beam ``b`` (range ``t_s``, incidence angle ``i_s`` between the ray
 and the surface normal, albedo ``a_s`` at the hit, profile weight ``w_s`` with
@@ -138,7 +138,7 @@ def sensor_subray_directions(ts, tan_right, tan_up, offsets, handedness: float =
     :func:`landsight.renderers.beam_pattern.beam_bases`, which the world frame's rotation
     carries over, its determinant being ``handedness``). A frame's world directions are
     then one rotation per ray, so the ray kernel reads them ready-made instead of building
-    each from its beam (about 2 ms, 15 % of the kernel, for 1 M lidar sub-rays). Computed
+    each from its beam (a sizeable share of the kernel for a lidar's many sub-rays). Computed
     in float64, stored as float32, and kept on the scene (``ts.extra``, the last few
     patterns) because a sensor model's pattern does not change from frame to frame.
 
@@ -272,7 +272,7 @@ def _trace_jit(ts, pose: Pose, tan_right, tan_up, offsets, weights, *, min_range
     w_s = mi.Float(np.asarray(weights, dtype=np.float32))
     normals = face_normals(ts) if use_face_normals else None
     # narrow bundles (a lidar's) trace fastest as coherent packets, wide ones (a radar's
-    # footprint) as single rays: measured 13.7 vs 16.3 ms for 8 x 8 x 1024 radar sub-rays
+    # footprint) as single rays (benchmarks/bench_sensors.py measures both)
     coherent = bool(np.max(np.abs(off)) < COHERENT_MAX_SPREAD) if off.size else True
     # per-frame values enter the kernel as opaque parameters, not literals: a new pose or
     # model must not trigger a recompilation of the kernel

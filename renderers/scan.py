@@ -55,7 +55,7 @@ CHANNELS = ("range", "valid", "P.X", "P.Y", "P.Z", "intensity")
 def _zero_where_invalid(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """``values`` with +0 where not ``valid`` (a new array).
 
-    Multiplying by the mask is about five times faster than ``np.where`` on 65 536 beams;
+    Multiplying by the mask is several times faster than ``np.where`` on a lidar frame;
     the rare non-finite values it cannot clear take the ``where`` path, and ``+ 0`` turns
     the ``-0`` of negative values times False into ``+0``.
     """
@@ -146,7 +146,7 @@ class RangeScan:
         """A scan from arrays already in the form ``__post_init__`` brings them to (the
         dtypes above, 2-D, one shape, zeros and ``points_offset_m`` where not valid,
         points ``offset + float32``): :func:`scan_frame` builds them so, and skipping the
-        normalisation saves about 1 ms on 65 536 beams (a tenth of a bare lidar trace)."""
+        normalisation saves a noticeable share of a bare lidar trace."""
         obj = object.__new__(cls)
         for f in dataclass_fields(cls):
             value = fields[f.name] if f.name in fields else (

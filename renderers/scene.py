@@ -64,7 +64,7 @@ class TerrainScene:
     extra: dict = field(default_factory=dict)
 
     def set_sun(self, sun: Sun) -> None:
-        """Move the sun without rebuilding the scene (7x faster than a reload).
+        """Move the sun without rebuilding the scene (much faster than a reload).
 
         A disc sun moves all of its emitters; switching between a point and a disc sun
         (``Sun.disc``) or changing the disc's size needs a rebuild.

@@ -27,6 +27,7 @@ from pydantic import (
 )
 
 from landsight.core.errors import InputError
+from landsight.core.exr import COMPRESSIONS
 from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
 from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
 from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
@@ -295,11 +296,12 @@ class SiteConfig(Strict):
 class OutputConfig(Strict):
     """What the dataset files look like (not what is computed: metrics do not depend on it)."""
 
-    #: EXR compression of every product (see :data:`landsight.core.exr.COMPRESSIONS`, all lossless).
+    #: EXR compression of every product (:data:`landsight.core.exr.COMPRESSIONS`, all
+    #: lossless).
     #: Default "none": ZIP compressing a camera frame's float noise costs about as much as
     #: rendering it and only halves the file (15.7 -> 7.6 MB at 512 x 512); choose "zip"
     #: or "zstd" for archiving.
-    exr_compression: Literal["none", "rle", "zips", "zip", "piz", "zstd"] = "none"
+    exr_compression: Literal[tuple(COMPRESSIONS)] = "none"
 
 
 class DescentConfig(Strict):

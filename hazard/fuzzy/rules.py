@@ -12,7 +12,7 @@ same function of one number. For centroid defuzzification over continuous piecew
 sets :meth:`RuleBase.infer` therefore evaluates that function exactly on a table of input
 values (every breakpoint of the sets plus :data:`TABLE_NODES_PER_PIECE` nodes between each
 two) and interpolates linearly for the cells, where the map is large enough for this to pay
-(:data:`TABLE_MIN_CELLS`): about ten times faster on a 512 x 512 camera map, within
+(:data:`TABLE_MIN_CELLS`): an order of magnitude faster on a camera map, within
 :data:`TABLE_TOLERANCE` of the exact value (the output is smooth between breakpoints and
 constant outside them; a test checks the bound against the exact path). Strengths,
 UNKNOWN and no-rule cells stay exact per cell.
