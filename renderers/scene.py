@@ -19,6 +19,7 @@ return world-frame numpy arrays and do the scene-frame shift in float64.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from landsight.renderers.sun_disc import disc_directions, emitter_dicts
 from landsight.scenes.sun import Sun
 from landsight.scenes.surface import Surface
 from landsight.scenes.terrain import Terrain
+
+if TYPE_CHECKING:  # for annotations only
+    import mitsuba as mi
 
 
 def sun_emitter_dict(sun: Sun) -> dict:
@@ -55,7 +59,7 @@ class TerrainScene:
     surface : Surface
     """
 
-    scene: object
+    scene: mi.Scene
     terrain: Terrain
     frame: MeshFrame
     sun: Sun | None

@@ -31,6 +31,7 @@ import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,6 +40,9 @@ from landsight.hazard.lander import LanderSpec
 from landsight.hazard.rulebases import rule_base_file
 from landsight.studies.calibrate import PRECISION_SLACK, TARGET_PRECISION, Scores, group_scores
 from landsight.studies.rulebase_toml import rule_base_toml, wrap_header
+
+if TYPE_CHECKING:  # for annotations only
+    from landsight.renderers.frame import CameraFrame
 
 #: Grid of the first breakpoint and the spacing, in units of the white level.
 P_GRID = tuple(round(0.02 * k, 2) for k in range(1, 16))
@@ -85,7 +89,7 @@ class CameraData:
     truth_safe: np.ndarray
     evaluated: np.ndarray
     footprint_px: float
-    image: object = field(repr=False, default=None)
+    image: CameraFrame | None = field(repr=False, default=None)
     window_px: int = 0
     scale: float = 1.0
 

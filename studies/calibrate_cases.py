@@ -15,10 +15,15 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from landsight.hazard.lander import LanderSpec
+
+if TYPE_CHECKING:  # for annotations only
+    from landsight.hazard.elevation_map import ElevationMap
+    from landsight.scenes.grid import GeoGrid
 
 #: Lidar of the calibration (the study defaults but a 30 deg field of view).
 LIDAR_BEAMS = 96
@@ -81,8 +86,8 @@ class CaseData:
     unknown: np.ndarray
     truth_safe: np.ndarray
     evaluated: np.ndarray  # truth known and the lidar map knows the whole footprint
-    grid: object
-    elevation: object = field(repr=False, default=None)
+    grid: GeoGrid
+    elevation: ElevationMap | None = field(repr=False, default=None)
     noise: np.ndarray | None = field(repr=False, default=None)
 
 

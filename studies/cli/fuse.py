@@ -32,6 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.studies.cli.sections import fill
+from landsight.studies.config import SpacecraftConfig, SunConfig
 
 SKIPPED_SENSORS = ("fused", "truth", "unknown", "")
 
@@ -116,11 +118,11 @@ def run(args) -> int:
     from landsight.scenes.pose import Pose
     from landsight.studies.mapfiles import read_hazard_map, write_fused_map, write_fused_png
 
-    altitude = (None if args.altitude is None else
-                require_range("--altitude", args.altitude, 0.0, None, low_inclusive=False))
-    sun = (None if args.sun_elevation is None else
-           require_range("--sun-elevation", args.sun_elevation, 0.0, 90.0,
-                         low_inclusive=False))
+    # the values a study also has are checked by its sections, with the same ranges
+    altitude = (None if args.altitude is None else fill(
+        SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude)}).altitude_m)
+    sun = (None if args.sun_elevation is None else fill(
+        SunConfig, {"elevation_deg": ("--sun-elevation", args.sun_elevation)}).elevation_deg)
     if args.certainty_rules == "sun-aware" and sun is None:
         raise InputError("--sun-elevation", "is required with --certainty-rules sun-aware")
     cell = (None if args.grid_cell_size is None else
@@ -146,7 +148,7 @@ def run(args) -> int:
         alt = altitude if altitude is not None else meta.get("altitude_m")
         if alt is None:
             raise InputError("--altitude", f"required: {f} has no altitude_m in its metadata")
-        alt = require_range("--altitude", alt, 0.0, None, low_inclusive=False)
+        alt = fill(SpacecraftConfig, {"altitude_m": ("--altitude", alt)}).altitude_m
         rules = extra_rules.get(hm.sensor, rule_set_name(hm.sensor, args.certainty_rules))
         context = {"sun_elevation_deg": sun} if sun is not None else {}
         if isinstance(hm.grid, ImageGrid):

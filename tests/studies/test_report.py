@@ -150,10 +150,11 @@ def test_error_curve_numbers_match_the_maps(report, study_dir):
                  & (df["suite"] == "+".join(rec["overrides"]["suite"]))]
         missed = sel[sel["metric"] == "missed_hazard_rate"]["value"].item()
         alarm = sel[sel["metric"] == "false_alarm_rate"]["value"].item()
-        if n_unsafe:
-            assert missed == pytest.approx((known & ~safe & called_safe).sum() / n_unsafe)
-        if n_safe:
-            assert alarm == pytest.approx((known & safe & ~called_safe).sum() / n_safe)
+        # a rate over no cells is NaN, never a number
+        expected_missed = (known & ~safe & called_safe).sum() / n_unsafe if n_unsafe else None
+        expected_alarm = (known & safe & ~called_safe).sum() / n_safe if n_safe else None
+        for got, want in ((missed, expected_missed), (alarm, expected_alarm)):
+            assert np.isnan(got) if want is None else got == pytest.approx(want)
 
 
 def test_site_safety_and_confusion_numbers(report, study_dir):
