@@ -99,20 +99,8 @@ def seed_sequence(seed: int, name: str) -> np.random.SeedSequence:
 
 
 def rng_stream(seed: int, name: str) -> np.random.Generator:
-    """A fresh generator of stream ``name`` for ``seed``: same arguments, same draws.
-
-    Parameters
-    ----------
-    seed : int
-        User-facing seed, >= 0.
-    name : str
-        A key of :data:`STREAMS`.
-
-    Returns
-    -------
-    numpy.random.Generator
-        PCG64, seeded from :func:`seed_sequence`.
-    """
+    """A fresh generator (PCG64) of stream ``name`` for ``seed``, seeded from
+    :func:`seed_sequence` (same arguments, same errors): same arguments, same draws."""
     return np.random.default_rng(seed_sequence(seed, name))
 
 
