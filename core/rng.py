@@ -7,8 +7,9 @@ give statistically independent streams for one seed, so switching one consumer o
 changing how many numbers it draws leaves every other consumer's draws unchanged.
 
 Some parts of a sample are handed an integer seed instead of a generator (a Mitsuba
-render, a range scan); :func:`part_seed` derives those as ``seed + stride * index`` with
-the strides of :data:`SEED_STRIDES`.
+render, a range scan); :func:`derived_seed` derives those from labels that name them
+(``"sensor", "lidar"``), so that the same part gets the same seed wherever it occurs:
+the common random numbers that pair the samples of a study.
 
 The table entries reproduce exactly the seed material the code used before the streams
 had names (``tests/core/test_rng.py`` pins each against its legacy construction), so
@@ -17,11 +18,13 @@ naming them changed no number.
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SEED_STRIDES", "STREAMS", "Stream", "part_seed", "rng_stream", "seed_sequence"]
+__all__ = ["STREAMS", "Stream", "derived_seed", "rng_stream", "seed_sequence"]
 
 
 @dataclass(frozen=True)
@@ -63,15 +66,6 @@ STREAMS: dict[str, Stream] = {
                          "(landsight.renderers.scan); the seed's own sequence"),
 }
 
-#: Integer seeds of the parts of a sample, ``seed + stride * index``: (stride, why).
-SEED_STRIDES: dict[str, tuple[int, str]] = {
-    "suite.sensor": (1000, "an active sensor (lidar, radar) at 1-based position `index` of "
-                           "the suite (landsight.studies.pipeline)"),
-    "descent.step": (7919, "the frame of descent step `index`, 0 first "
-                           "(landsight.studies.pipeline)"),
-}
-
-
 def _lookup(table: dict, kind: str, name: str):
     try:
         return table[name]
@@ -104,17 +98,23 @@ def rng_stream(seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng(seed_sequence(seed, name))
 
 
-def part_seed(seed: int, name: str, index: int) -> int:
-    """The integer seed of part ``index`` of kind ``name``: ``seed + stride * index``.
+def derived_seed(seed: int, *labels: str | int) -> int:
+    """A 31-bit integer seed for the part of the work that ``labels`` name.
+
+    Some parts are handed an integer seed instead of a generator (a Mitsuba render, a
+    range scan, a descent step). Their seed is the first four bytes of the SHA-256 of
+    ``[seed, *labels]`` as compact JSON: the same labels give the same seed on every
+    machine and in every run, and different labels give unrelated seeds, whatever
+    else the study contains.
 
     Parameters
     ----------
     seed : int
-        The sample's (or frame's) seed.
-    name : str
-        A key of :data:`SEED_STRIDES`.
-    index : int
-        Which part (see the table for where it starts).
+        The parent seed (a study's, a sample's, a step's).
+    *labels : str or int
+        What the part is: ``"sensor", "lidar"``; ``"descent.step", 3``; a sample's
+        parameters as canonical JSON.
     """
-    stride, _ = _lookup(SEED_STRIDES, "seed stride", name)
-    return int(seed) + stride * int(index)
+    text = json.dumps([int(seed), *labels], separators=(",", ":"), sort_keys=True)
+    digest = hashlib.sha256(text.encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF

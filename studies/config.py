@@ -40,6 +40,9 @@ from landsight.studies.provenance import config_hash
 from landsight.studies.validation import format_validation_error
 
 SCHEMA_VERSION = 1
+#: The sweep key that repeats every sample (independent random numbers, same parameters).
+REPLICATES_KEY = "replicates"
+MAX_REPLICATES = 1000
 
 
 class TerrainConfig(Strict):
@@ -393,7 +396,23 @@ class StudyConfig(Strict):
     site: SiteConfig = SiteConfig()
     output: OutputConfig = OutputConfig()
     descent: DescentConfig | None = None
-    sweep: dict[str, list[Any] | RangeSpec] = {}
+    #: Swept keys -> values; the special key ``replicates`` (an integer) repeats every
+    #: sample with independent random numbers (:mod:`landsight.studies.sweep`).
+    sweep: dict[str, list[Any] | RangeSpec | int] = {}
+
+    @field_validator("sweep")
+    @classmethod
+    def _replicates(cls, v: dict) -> dict:
+        for key, spec in v.items():
+            if key == REPLICATES_KEY:
+                if isinstance(spec, bool) or not isinstance(spec, int) or not (
+                        1 <= spec <= MAX_REPLICATES):
+                    raise InputError(REPLICATES_KEY, f"must be an integer in [1, "
+                                                     f"{MAX_REPLICATES}], got {spec!r}")
+            elif isinstance(spec, int):
+                raise InputError(key, "give a list of values or a range {start, stop, num}, "
+                                      f"got {spec!r}")
+        return v
 
     @field_validator("suite")
     @classmethod

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from landsight.core.rng import part_seed
+from landsight.core.rng import derived_seed
 from landsight.studies.config import StudyConfig
 
 if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
@@ -86,7 +86,7 @@ def run_descent(config: StudyConfig, world: World, seed: int, sdir: Path) -> dic
         else:
             out = scratch
         out.mkdir(parents=True, exist_ok=True)
-        metrics = run_step(cfg, world, part_seed(seed, "descent.step", step), out)
+        metrics = run_step(cfg, world, derived_seed(seed, "descent.step", step), out)
         rows.append(_step_summary(step, t, cfg, metrics))
         if d.retarget and metrics["site"]["found"]:
             target = (metrics["site"]["x_m"], metrics["site"]["y_m"])

@@ -14,23 +14,30 @@ Every product is written atomically into the sample folder (see :mod:`landsight.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-import numpy as np
-
-from landsight.studies.sweep import Sample
-
-if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
-    pass
+from landsight.core.rng import derived_seed
 from landsight.studies.descent import run_descent
+from landsight.studies.provenance import canonical_json
 from landsight.studies.step import run_step
+from landsight.studies.sweep import Sample
 from landsight.studies.world import WORLDS
 
+#: Swept keys that change what is done with the sensors' data, not the data itself:
+#: samples that differ only in these share every random number (common random
+#: numbers), so that suites, rule sets, truth models and site policies are compared on
+#: the very same frames (paired comparisons).
+PAIRED_KEYS = ("suite", "rules.", "site.", "fusion.", "output.", "truth", "lander.")
 
-def sample_seed(study_seed: int, index: int) -> int:
-    """A stable 31-bit seed per sample (independent streams for every index)."""
-    return int(np.random.SeedSequence([int(study_seed), int(index)]).generate_state(1)[0]
-               & 0x7FFFFFFF)
+
+def sample_seed(study_seed: int, overrides: dict) -> int:
+    """The seed of a sample: from the study seed and the sample's swept values, except
+    the :data:`PAIRED_KEYS` (the replicate number counts, so replicates are independent).
+
+    Two samples of one study that differ only in paired keys get the same seed, hence
+    identical sensor frames; any other difference gives unrelated seeds.
+    """
+    params = {k: v for k, v in overrides.items() if not k.startswith(PAIRED_KEYS)}
+    return derived_seed(study_seed, "sample", canonical_json(params))
 
 
 def run_sample(sample: Sample, sdir: Path) -> dict:
@@ -38,8 +45,10 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     (and ``descent``, one row per step, for a descent)."""
     config = sample.config
     sdir = Path(sdir)
-    seed = sample_seed(config.seed, sample.index)
+    seed = sample_seed(config.seed, sample.overrides)
     world = WORLDS.get(config)
     if config.descent is not None:
-        return {"seed": seed, **run_descent(config, world, seed, sdir)}
-    return {"seed": seed, "metrics": run_step(config, world, seed, sdir)}
+        return {"seed": seed, "replicate": sample.replicate,
+                **run_descent(config, world, seed, sdir)}
+    return {"seed": seed, "replicate": sample.replicate,
+            "metrics": run_step(config, world, seed, sdir)}

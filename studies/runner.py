@@ -82,7 +82,8 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
         _limit_library_threads(threads)
         record = run_sample(sample, sdir)
         seconds = time.perf_counter() - t0
-        record = {"sample_id": sid, "index": sample.index, "overrides": sample.overrides,
+        record = {"sample_id": sid, "index": sample.index,
+                  "folder": str(sdir.relative_to(store.root)), "overrides": sample.overrides,
                   "config": sample.config.model_dump(mode="json"), "seconds": seconds,
                   **provenance(used_variant), **record}
         atomic_write_json(sdir / RECORD_FILE, record)

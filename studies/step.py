@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from landsight.core.rng import part_seed, rng_stream
+from landsight.core.rng import derived_seed, rng_stream
 from landsight.scenes.grid import GeoGrid
 from landsight.scenes.pose import Attitude, Pose
 from landsight.scenes.terrain import Terrain
@@ -83,10 +83,10 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
     terrain, lander, truth = world.terrain, world.lander, world.truth
     sc_pose = spacecraft_pose(config, terrain, seed)
     inputs, frame = [], None
-    for k, name in enumerate(config.suite):
-        # the camera renders with the sample's seed itself, every other sensor with a
-        # stream of its own (so the numbers of earlier versions stay as they were)
-        sensor_seed = seed if name == "camera" else part_seed(seed, "suite.sensor", k + 1)
+    for name in config.suite:
+        # by the sensor's name, not its place in the suite: the same sensor frame in
+        # every suite that contains it (common random numbers)
+        sensor_seed = derived_seed(seed, "sensor", name)
         sensed = SENSORS[name](config, world, sc_pose, sensor_seed, out)
         inputs.append(sensed.input)
         frame = sensed.camera_frame if sensed.camera_frame is not None else frame

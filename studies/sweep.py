@@ -15,7 +15,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from landsight.core.errors import InputError
-from landsight.studies.config import RangeSpec, StudyConfig
+from landsight.studies.config import REPLICATES_KEY, RangeSpec, StudyConfig
 from landsight.studies.provenance import config_hash
 from landsight.studies.validation import format_validation_error
 
@@ -29,6 +29,12 @@ class Sample(BaseModel):
     sample_id: str
     overrides: dict[str, Any]
     config: StudyConfig
+    #: Which repetition of its parameters this sample is (0-based; 0 without replicates).
+    replicate: int = 0
+
+
+#: The overrides key of a sample's replicate number (``[sweep] replicates = N``).
+REPLICATE_KEY = "replicate"
 
 
 def _set_dotted(d: dict, key: str, value: Any) -> None:
@@ -89,7 +95,8 @@ class Sweep(Sequence):
         overrides = self.overrides(index)
         d = copy.deepcopy(self._base)
         for k, v in overrides.items():
-            _set_dotted(d, k, v)
+            if k != REPLICATE_KEY:  # a replicate is not a config value
+                _set_dotted(d, k, v)
         d["sweep"] = {}
         try:
             cfg = StudyConfig.model_validate(d)
@@ -97,7 +104,8 @@ class Sweep(Sequence):
             err = format_validation_error(exc, StudyConfig)
             raise InputError(f"sweep: {err.field}", err.message) from None
         return Sample(index=index, sample_id=_sample_id(index, overrides),
-                      overrides=overrides, config=cfg)
+                      overrides=overrides, config=cfg,
+                      replicate=int(overrides.get(REPLICATE_KEY, 0)))
 
     def __getitem__(self, index):
         if isinstance(index, slice):
@@ -127,18 +135,24 @@ def expand_sweep(study: StudyConfig) -> Sweep:
         sweep up to ``EAGER_VALIDATION_SAMPLES``; beyond, every value of every key once),
         more samples than ``max_samples``, or a sweep that expands to zero samples.
     """
-    keys = list(study.sweep)
+    # replicates are the last (fastest) dimension, named "replicate" in the overrides;
+    # one replicate adds nothing, so the ids of a study without replicates stay as they were
+    n_replicates = study.sweep.get(REPLICATES_KEY, 1)
+    specs = {k: v for k, v in study.sweep.items() if k != REPLICATES_KEY}
+    if n_replicates > 1:
+        specs[REPLICATE_KEY] = list(range(n_replicates))
+    keys = list(specs)
     # the size first, from counts alone: a sweep of 1e15 values is refused at once
     total = 1
     for k in keys:
-        spec = study.sweep[k]
+        spec = specs[k]
         total *= spec.count() if isinstance(spec, RangeSpec) else len(spec)
     if total > study.max_samples:
         raise InputError("sweep", f"expands to {total:.4g} samples, more than max_samples = "
                                   f"{study.max_samples:g} (raise max_samples to run it)")
     value_lists = []
     for k in keys:
-        spec = study.sweep[k]
+        spec = specs[k]
         vals = spec.values() if isinstance(spec, RangeSpec) else list(spec)
         if not vals:
             raise InputError(f"sweep.{k}", "expands to zero values; give at least one")

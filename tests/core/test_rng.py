@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import itertools
+import json
 
 import numpy as np
 import pytest
 
-from landsight.core.rng import SEED_STRIDES, STREAMS, part_seed, rng_stream, seed_sequence
+from landsight.core.rng import STREAMS, derived_seed, rng_stream, seed_sequence
 
 SEEDS = (0, 7, 2**31 - 1, 2**40 + 3)
 
@@ -25,17 +26,9 @@ LEGACY = {
     "scan.frame": lambda s: np.random.default_rng(s),
 }
 
-#: The integer seed derivations before they had a name.
-LEGACY_PARTS = {
-    "suite.sensor": lambda s, k: s + 1000 * k,
-    "descent.step": lambda s, k: s + 7919 * k,
-}
-
-
 def test_every_stream_has_its_legacy_pin_and_a_reason():
     assert set(LEGACY) == set(STREAMS)
-    assert set(LEGACY_PARTS) == set(SEED_STRIDES)
-    assert all(s.why for s in STREAMS.values()) and all(w for _, w in SEED_STRIDES.values())
+    assert all(s.why for s in STREAMS.values())
 
 
 @pytest.mark.parametrize("name", sorted(LEGACY))
@@ -46,11 +39,25 @@ def test_stream_equals_its_legacy_construction(name, seed):
     np.testing.assert_array_equal(new.standard_normal(64), old.standard_normal(64))
 
 
-@pytest.mark.parametrize("name", sorted(LEGACY_PARTS))
-def test_part_seed_equals_its_legacy_offset(name):
-    for seed, index in itertools.product(SEEDS, range(4)):
-        assert part_seed(seed, name, index) == LEGACY_PARTS[name](seed, index)
-    assert len({part_seed(3, name, k) for k in range(10)}) == 10
+def test_derived_seed_is_the_documented_digest():
+    """First four bytes (little-endian) of SHA-256 of the compact JSON, 31 bits."""
+    import hashlib
+
+    for seed, labels in ((0, ("sensor", "lidar")), (2**40, ("descent.step", 3)),
+                         (7, ('{"sun.elevation_deg":10.0}', "replicate", 1))):
+        text = "[" + ",".join([str(seed), *(f'"{x}"' if isinstance(x, str) and not
+                                            x.startswith("{") else
+                                            (json.dumps(x) if isinstance(x, str) else str(x))
+                                            for x in labels)]) + "]"
+        digest = hashlib.sha256(text.encode()).digest()
+        assert derived_seed(seed, *labels) == int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+def test_derived_seeds_differ_by_label_and_order():
+    seeds = {derived_seed(5, "sensor", f"s{k}") for k in range(2000)}
+    assert len(seeds) == 2000 and all(0 <= x < 2**31 for x in seeds)
+    assert derived_seed(5, "a", "b") != derived_seed(5, "b", "a")
+    assert derived_seed(5, "a") == derived_seed(5, "a") != derived_seed(6, "a")
 
 
 @pytest.mark.parametrize("name", sorted(STREAMS))
@@ -74,5 +81,4 @@ def test_distinct_names_give_independent_streams():
 def test_unknown_names_are_refused_with_the_known_ones():
     with pytest.raises(KeyError, match="unknown random stream 'terrain.rock'.*terrain.rocks"):
         rng_stream(0, "terrain.rock")
-    with pytest.raises(KeyError, match="unknown seed stride 'step'.*descent.step"):
-        part_seed(0, "step", 1)
+

@@ -175,7 +175,7 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_d
             out = tmp_path / name
             out.mkdir()
             s: Sample = samples[1]
-            run_step(b, memo.get(b), sample_seed(0, s.index), out)
+            run_step(b, memo.get(b), sample_seed(0, s.overrides), out)
         ch_r, _ = read_exr(tmp_path / "reused" / "camera.exr")
         ch_f, _ = read_exr(tmp_path / "fresh" / "camera.exr")
         for name in ("R", "DN", "shadow", "range"):
@@ -218,7 +218,7 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny
         for name, memo in (("reused", reused), ("fresh", WorldMemo())):
             outs[name] = tmp_path / name
             outs[name].mkdir()
-            run_step(last.config, memo.get(last.config), sample_seed(0, last.index),
+            run_step(last.config, memo.get(last.config), sample_seed(0, last.overrides),
                       outs[name])
     a, _ = read_exr(outs["reused"] / "camera.exr")
     b, _ = read_exr(outs["fresh"] / "camera.exr")
