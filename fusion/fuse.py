@@ -243,8 +243,9 @@ class FusedMap:
     aligned : tuple of HazardMap
         Each sensor's map on the common grid (empty for a map read from a file).
     betas : tuple of ndarray
-        Each sensor's certainty factor per cell, 0 where it is UNKNOWN (empty for a map
-        read from a file).
+        Each sensor's certainty factor per cell, in the order of ``sensors``, 0 where it
+        is UNKNOWN (a file keeps them as channels ``B.<sensor>``; empty for a file
+        without them).
     metadata : dict
         Provenance (forms, rule sets, altitude, ...), JSON-serialisable.
     """

@@ -1,13 +1,19 @@
 """Aggregation of a study's tidy result tables with :meth:`pandas.DataFrame.groupby`.
 
-The report pools samples in three ways:
+The report pools samples in three ways, each with a 95 % interval:
 
-* :func:`pool`: rates pooled by cell counts (sum of errors / sum of cells, the errors of
-  a sample being its rate times its cells, rounded), with the mean and the range of the
-  per-sample values and the number of samples;
-* :func:`mean_range`: the mean and range of values (e.g. descent steps at one altitude);
-* :func:`add_wilson`: 95 % Wilson score intervals on pooled counts (successes of trials,
-  :func:`landsight.studies.metrics.wilson_interval`).
+* :func:`pool`: per-sample rates of a map, their mean with a percentile bootstrap
+  interval over the samples (:func:`landsight.studies.metrics.bootstrap_mean_interval`),
+  and the rate pooled by cell counts (sum of errors / sum of cells, the errors of a
+  sample being its rate times its cells, rounded);
+* :func:`mean_ci`: the mean of values with its bootstrap interval (e.g. descent steps
+  at one altitude);
+* :func:`add_wilson`: Wilson score intervals on counts (successes of trials,
+  :func:`landsight.studies.metrics.wilson_interval`), for proportions such as the share
+  of truly safe sites.
+
+Every interval is in the columns ``ci_low`` and ``ci_high`` (:data:`CI_LEVEL`), with
+``n``, the number it is over (samples for a bootstrap, trials for Wilson).
 
 :func:`order_of` ranks groups of swept values in the report's order (by their text),
 the same in every figure and table. Aggregates keep their groups in the order of their
@@ -17,11 +23,16 @@ first row; :func:`ordered` sorts them in the order a figure shows.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
 
-from landsight.studies.metrics import wilson_interval
+from landsight.studies.metrics import bootstrap_mean_interval, wilson_interval
+
+#: Level of every interval of the report, and the bootstrap resamples.
+CI_LEVEL = 0.95
+N_RESAMPLES = 2000
 
 
 def order_of(keys: Sequence[tuple]) -> tuple[list[int], list[tuple]]:
@@ -54,6 +65,15 @@ def _group(frame: pd.DataFrame, by: Sequence[str]):
     return frame.groupby(list(by), sort=False, dropna=False)
 
 
+def _with_bootstrap(out: pd.DataFrame, work: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
+    """``out`` (one row per group of ``by``, in ``_group`` order) with ``ci_low`` and
+    ``ci_high``: the bootstrap interval of the mean of ``work["_v"]`` per group."""
+    ci = [bootstrap_mean_interval(g.to_numpy(float), N_RESAMPLES, CI_LEVEL)
+          for _, g in _group(work, by)["_v"]]
+    ci = np.array(ci, dtype=float).reshape(-1, 2)
+    return out.assign(ci_low=ci[:, 0], ci_high=ci[:, 1])
+
+
 def pool(scores: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     """Per-sample scores pooled per group of ``by``.
 
@@ -75,7 +95,8 @@ def pool(scores: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
         cells in error), ``cells`` (sum of ``count`` over scored rows), ``count_total``
         (sum of ``count`` over all rows), ``rate`` (``errors / cells``; NaN over no
         cell), ``mean``, ``sample_min`` and ``sample_max`` (of the scored values; NaN
-        when none).
+        when none), ``ci_low`` and ``ci_high`` (the bootstrap interval of ``mean``; NaN
+        for fewer than two scored rows) and ``n`` (= ``n_scored``).
     """
     scored = np.isfinite(scores["value"]) & (scores["count"] > 0)
     work = scores.assign(_v=scores["value"].where(scored),
@@ -85,34 +106,37 @@ def pool(scores: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
                                errors=("_errors", "sum"), cells=("_cells", "sum"),
                                count_total=("count", "sum"), mean=("_v", _mean),
                                sample_min=("_v", "min"), sample_max=("_v", "max"))
-    out = out.reset_index()
+    out = _with_bootstrap(out.reset_index(), work, by)
     out["errors"] = out["errors"].astype(np.int64)
     out["rate"] = (out["errors"] / out["cells"]).where(out["cells"] > 0)
+    out["n"] = out["n_scored"]
     return out
 
 
-def mean_range(frame: pd.DataFrame, by: Sequence[str], value: str = "value") -> pd.DataFrame:
-    """Mean, minimum and maximum of the finite ``value`` per group of ``by``.
+def mean_ci(frame: pd.DataFrame, by: Sequence[str], value: str = "value") -> pd.DataFrame:
+    """Mean of the finite ``value`` per group of ``by``, with its bootstrap interval.
 
     Returns
     -------
     DataFrame
-        One row per group, columns ``by``, ``mean``, ``sample_min``, ``sample_max`` and
-        ``n_samples`` (finite values).
+        One row per group, columns ``by``, ``mean``, ``ci_low``, ``ci_high`` (NaN for
+        fewer than two values), ``sample_min``, ``sample_max`` and ``n`` (finite values).
     """
     work = frame.assign(_v=frame[value].where(np.isfinite(frame[value])))
     out = _group(work, by).agg(mean=("_v", _mean), sample_min=("_v", "min"),
-                               sample_max=("_v", "max"), n_samples=("_v", "count"))
-    return out.reset_index()
+                               sample_max=("_v", "max"), n=("_v", "count"))
+    return _with_bootstrap(out.reset_index(), work, by)
 
 
 def add_wilson(frame: pd.DataFrame, successes: str, trials: str) -> pd.DataFrame:
-    """``frame`` with ``wilson95_lo`` and ``wilson95_hi``: the 95 % Wilson score interval
-    of ``successes`` out of ``trials`` per row (NaN where there is no trial)."""
-    ci = np.array([wilson_interval(int(k), int(n))
+    """``frame`` with ``ci_low`` and ``ci_high``, the Wilson score interval
+    (:data:`CI_LEVEL`) of ``successes`` out of ``trials`` per row (NaN where there is no
+    trial), and ``n`` (the trials)."""
+    z = NormalDist().inv_cdf(0.5 + CI_LEVEL / 2)
+    ci = np.array([wilson_interval(int(k), int(n), z)
                    for k, n in zip(frame[successes], frame[trials], strict=True)],
                   dtype=float).reshape(-1, 2)
-    return frame.assign(wilson95_lo=ci[:, 0], wilson95_hi=ci[:, 1])
+    return frame.assign(ci_low=ci[:, 0], ci_high=ci[:, 1], n=frame[trials].astype(np.int64))
 
 
 def ordered(frame: pd.DataFrame, orders: dict, descending: Sequence[str] = ()

@@ -10,9 +10,11 @@ hazard map (``*_hazard.exr``, ``hazard.exr``)
     one float32 channel per layer; header: ``grid``, ``sensor``, ``metadata`` and
     ``value_channel``.
 fused map (``fused.exr``)
-    exactly ``H``, ``B`` and ``unknown``; header: ``grid``, ``sensor = "fused"``,
-    ``value_channel = "H"``, ``sensors`` and ``metadata`` (so it reads as a hazard map
-    too, with value channel ``H``).
+    ``H``, ``B``, ``unknown`` and one channel ``B.<sensor>`` per fused sensor (its
+    certainty factor beta, 0 where it is UNKNOWN); header: ``grid``, ``sensor =
+    "fused"``, ``value_channel = "H"``, ``sensors`` and ``metadata`` (so it reads as a
+    hazard map too, with value channel ``H``). Files of earlier versions have no
+    ``B.<sensor>`` channels and still read.
 previews (``*.png``)
     :meth:`landsight.hazard.maps.HazardMap.preview` and
     :meth:`landsight.fusion.fuse.FusedMap.preview`, 8-bit.
@@ -41,8 +43,10 @@ from landsight.scenes.grid import GeoGrid
 from landsight.scenes.image_grid import ImageGrid, SensorIntrinsics
 from landsight.scenes.pose import Pose
 
-#: Channels of a fused-map EXR.
+#: Channels every fused-map EXR has.
 FUSED_CHANNELS = ("H", "B", "unknown")
+#: Prefix of a fused map's per-sensor certainty channels: ``B.camera``, ``B.lidar``...
+SENSOR_CERTAINTY_PREFIX = "B."
 
 
 # --- hazard maps ----------------------------------------------------------------------------
@@ -135,18 +139,23 @@ def write_hazard_png(path: str | os.PathLike, hazard: HazardMap) -> Path:
 # --- fused maps -----------------------------------------------------------------------------
 def write_fused_map(path: str | os.PathLike, fused: FusedMap,
                     compression: str = DEFAULT_COMPRESSION) -> Path:
-    """Write a fused map as EXR with channels exactly ``H``, ``B``, ``unknown``; grid and
-    metadata in the header (readable by :func:`read_hazard_map` too, value channel ``H``);
-    ``compression`` one of :data:`landsight.core.exr.COMPRESSIONS`."""
+    """Write a fused map as EXR with channels ``H``, ``B``, ``unknown`` and ``B.<sensor>``
+    for each of ``fused.betas``; grid and metadata in the header (readable by
+    :func:`read_hazard_map` too, value channel ``H``); ``compression`` one of
+    :data:`landsight.core.exr.COMPRESSIONS`."""
     meta = {"grid": fused.grid.to_dict(), "sensor": "fused", "value_channel": "H",
             "sensors": list(fused.sensors), "metadata": fused.metadata}
-    return write_exr(path, {"H": fused.hazard.value, "B": fused.certainty,
-                            "unknown": fused.unknown.astype(np.float32)}, meta,
-                     compression=compression)
+    ch = {"H": fused.hazard.value, "B": fused.certainty,
+          "unknown": fused.unknown.astype(np.float32)}
+    for name, beta in zip(fused.sensors, fused.betas, strict=False):
+        ch[SENSOR_CERTAINTY_PREFIX + name] = np.broadcast_to(
+            np.asarray(beta, dtype=np.float32), fused.grid.shape)
+    return write_exr(path, ch, meta, compression=compression)
 
 
 def read_fused_map(path: str | os.PathLike) -> FusedMap:
-    """Read a file written by :func:`write_fused_map` (no aligned maps or betas).
+    """Read a file written by :func:`write_fused_map`: no aligned maps; the betas from
+    the ``B.<sensor>`` channels when every sensor has one, else none (earlier files).
 
     Raises
     ------
@@ -160,7 +169,10 @@ def read_fused_map(path: str | os.PathLike) -> FusedMap:
     grid = GeoGrid.from_dict(meta["grid"])
     hz = HazardMap(value=ch["H"], unknown=ch["unknown"] > 0.5, grid=grid, sensor="fused",
                    metadata=meta.get("metadata", {}))
-    return FusedMap(hazard=hz, certainty=ch["B"], sensors=tuple(meta.get("sensors", ())),
+    sensors = tuple(meta.get("sensors", ()))
+    keys = [SENSOR_CERTAINTY_PREFIX + name for name in sensors]
+    betas = tuple(ch[k] for k in keys) if all(k in ch for k in keys) else ()
+    return FusedMap(hazard=hz, certainty=ch["B"], sensors=sensors, betas=betas,
                     metadata=meta.get("metadata", {}))
 
 

@@ -159,3 +159,45 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     centre = (p + z * z / (2 * n)) / den
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
     return (float(centre - half), float(centre + half))
+
+
+def bootstrap_mean_interval(values, n_resamples: int = 2000, level: float = 0.95,
+                            seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values``.
+
+    The ``n_resamples`` means of resamples drawn with replacement (a fixed ``seed``, so
+    a report is the same every time it is built) give the interval as their
+    ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles.
+
+    Parameters
+    ----------
+    values : array_like (n,)
+        Per-sample numbers (e.g. a map's missed-hazard rate per replicate); NaN values
+        are dropped.
+    n_resamples : int
+        Bootstrap resamples, >= 1.
+    level : float
+        Confidence level in (0, 1).
+    seed : int
+        Seed of the resampling.
+
+    Returns
+    -------
+    (float, float)
+        The interval; NaN for fewer than two values (nothing to resample from).
+    """
+    if n_resamples < 1 or not 0 < level < 1:
+        raise InputError("n_resamples", f"need n_resamples >= 1 and 0 < level < 1, got "
+                                        f"{n_resamples}, {level}")
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size < 2:
+        return (float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    # in blocks of about 1e6 draws: memory stays flat for thousands of samples
+    block = max(1, 1_000_000 // v.size)
+    means = np.concatenate([v[rng.integers(0, v.size, (min(block, n_resamples - i), v.size))]
+                            .mean(axis=1) for i in range(0, n_resamples, block)])
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    # all values equal: the quantiles equal the mean up to rounding
+    return (float(min(lo, v.mean())), float(max(hi, v.mean())))

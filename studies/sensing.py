@@ -42,6 +42,13 @@ def _odd(n: float) -> int:
     return k if k % 2 else k + 1
 
 
+def _sun_context(config: StudyConfig) -> dict:
+    """The sun direction, for certainty rules that take it (the sun-aware camera's local
+    incidence, :func:`landsight.fusion.multisensor.fuse_sensors`)."""
+    return {"sun_elevation_deg": config.sun.elevation_deg,
+            "sun_azimuth_deg": config.sun.azimuth_deg}
+
+
 def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.sensors import SensorMapInput
@@ -78,7 +85,7 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     inp = SensorMapInput("camera", hz, pose=sc_pose, mount=mount,
                          altitude_m=config.spacecraft.altitude_m,
                          certainty_rules=rule_set_name("camera", config.rules.certainty),
-                         context={"sun_elevation_deg": config.sun.elevation_deg})
+                         context=_sun_context(config))
     return inp, frame
 
 
@@ -158,7 +165,7 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     return SensorMapInput(name, hz, pose=sc_pose, intrinsics=intr, mount=mount,
                           altitude_m=config.spacecraft.altitude_m,
                           certainty_rules=rule_set_name(name, config.rules.certainty),
-                          context={"sun_elevation_deg": config.sun.elevation_deg})
+                          context=_sun_context(config))
 
 
 @dataclass(frozen=True)

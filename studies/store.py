@@ -77,7 +77,7 @@ class StudyStore:
 
         The folder is deleted only when its ``study.json`` is a landsight study document
         with another config hash and every entry is one that study wrote: ``study.json``,
-        ``manifest.csv``, ``DATASET.md``, ``report.html``, ``report/`` (figures), our
+        ``manifest.csv``, ``DATASET.md``, ``report.html``, ``report/`` (figures), ``paired_*.json``, our
         temporary files, and ``samples/`` holding only the sample folders its
         ``study.json`` lists. This study, an empty folder or a folder without
         ``study.json`` is left alone (False); anything else in it is refused.
@@ -123,8 +123,9 @@ class StudyStore:
             name = p.name
             if name.startswith(".") and ".tmp" in name:
                 continue
-            if p.is_file() and name in own_files:
-                continue
+            if p.is_file() and (name in own_files or (name.startswith("paired_")
+                                                       and name.endswith(".json"))):
+                continue  # paired_<key>.json: written by landsight compare
             if p.is_dir() and name == "report" and all(
                     q.is_file() and q.suffix in (".png", ".csv", ".html") for q in p.iterdir()):
                 continue

@@ -16,7 +16,7 @@ from landsight.core.errors import InputError
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMAND_MODULES = ("render", "demo", "truth", "hazard", "scan", "fuse", "select", "run",
-                   "report", "calibrate")
+                   "report", "compare", "calibrate")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,13 +14,16 @@ sensors measured (median of their ``elevation_m`` layers), or else
 ``sensor_pose.z_m - altitude``.
 
 Certainty rules: ``--certainty-rules paper`` (the paper's altitude rules, one set per
-sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and, where the
-camera map has a layer ``incidence_deg``, the local incidence). A sensor without a
-shipped set (a fourth sensor) names its TOML file with ``--sensor-rules NAME=PATH``.
+sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and the local
+incidence: a layer ``incidence_deg`` of the camera map where it has one, else computed
+from ``--sun-elevation``, ``--sun-azimuth`` and the slope of the finest ``elevation_m``
+layer of a ground map, the lidar's; flat ground where no elevation is known). A sensor
+without a shipped set (a fourth sensor) names its TOML file with ``--sensor-rules
+NAME=PATH``.
 
-Output: ``OUT/fused.exr`` (channels ``H``, ``B``, ``unknown``; grid in the header) and
-``OUT/fused.png`` (H and B side by side); the last line of stdout is one JSON object.
-Bad input exits with code 2.
+Output: ``OUT/fused.exr`` (channels ``H``, ``B``, ``unknown`` and each sensor's certainty
+``B.<sensor>``; grid in the header) and ``OUT/fused.png`` (H and B side by side); the
+last line of stdout is one JSON object. Bad input exits with code 2.
 """
 
 from __future__ import annotations
@@ -52,6 +55,10 @@ def register(subparsers) -> None:
                    help="certainty rule family (default paper)")
     p.add_argument("--sun-elevation", default=None, metavar="DEG",
                    help="sun elevation, degrees in (0, 90] (needed by sun-aware)")
+    p.add_argument("--sun-azimuth", default=None, metavar="DEG",
+                   help="sun azimuth, degrees clockwise from north in [0, 360) (default "
+                        f"{SunConfig.model_fields['azimuth_deg'].default:g}, as a study's; "
+                        "used by sun-aware)")
     p.add_argument("--sensor-rules", action="append", default=[], metavar="NAME=PATH",
                    help="certainty rules TOML of a sensor (repeatable)")
     p.add_argument("--form", default="literal", choices=("literal", "general"),
@@ -121,8 +128,9 @@ def run(args) -> int:
     # the values a study also has are checked by its sections, with the same ranges
     altitude = (None if args.altitude is None else fill(
         SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude)}).altitude_m)
-    sun = (None if args.sun_elevation is None else fill(
-        SunConfig, {"elevation_deg": ("--sun-elevation", args.sun_elevation)}).elevation_deg)
+    sun_cfg = fill(SunConfig, {"elevation_deg": ("--sun-elevation", args.sun_elevation),
+                               "azimuth_deg": ("--sun-azimuth", args.sun_azimuth)})
+    sun = None if args.sun_elevation is None else sun_cfg.elevation_deg
     if args.certainty_rules == "sun-aware" and sun is None:
         raise InputError("--sun-elevation", "is required with --certainty-rules sun-aware")
     cell = (None if args.grid_cell_size is None else
@@ -150,7 +158,8 @@ def run(args) -> int:
             raise InputError("--altitude", f"required: {f} has no altitude_m in its metadata")
         alt = fill(SpacecraftConfig, {"altitude_m": ("--altitude", alt)}).altitude_m
         rules = extra_rules.get(hm.sensor, rule_set_name(hm.sensor, args.certainty_rules))
-        context = {"sun_elevation_deg": sun} if sun is not None else {}
+        context = ({"sun_elevation_deg": sun, "sun_azimuth_deg": sun_cfg.azimuth_deg}
+                   if sun is not None else {})
         if isinstance(hm.grid, ImageGrid):
             pose = hm.grid.sensor_pose
             image_grounds.append(pose.z_m - alt)
@@ -189,7 +198,9 @@ def run(args) -> int:
                "inputs": [str(f) for f in files], "grid": fm.grid.to_dict(),
                "coverage": float(known.mean()),
                "mean_certainty": float(fm.certainty[known].mean()) if known.any() else 0.0,
-               "certainty_rules": fm.metadata["certainty_rules"]}
+               "certainty_rules": fm.metadata["certainty_rules"],
+               **{k: fm.metadata[k] for k in ("incidence_source", "incidence_share")
+                  if k in fm.metadata}}
     print(f"fused {len(files)} maps ({', '.join(fm.sensors)}) onto {fm.grid.rows} x "
           f"{fm.grid.cols} cells of {fm.grid.cell_size_m:g} m -> {exr}")
     print(json.dumps(summary))

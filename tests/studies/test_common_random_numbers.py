@@ -74,3 +74,13 @@ def test_the_same_lidar_frame_in_every_suite_of_a_replicate(tmp_path, variant, t
     r0, r1 = frames[("lidar+radar", 0)], frames[("lidar+radar", 1)]
     valid = (r0["valid"] > 0) & (r1["valid"] > 0)
     assert valid.any() and not np.array_equal(r0["range"][valid], r1["range"][valid])
+    # and the pairs compare through the CLI: the JSON on the last line and in the folder
+    import json
+
+    from landsight.studies.cli import main
+
+    assert main(["compare", str(tmp_path / "out")]) == 0
+    doc = json.loads((tmp_path / "out" / "paired_suite.json").read_text())
+    assert doc["n_pairs"] == 2 and doc["a"] == "camera+lidar+radar" and doc["b"] == "lidar+radar"
+    assert doc["both_safe"] + doc["a_only_safe"] + doc["b_only_safe"] + doc["neither_safe"] == 2
+    assert main(["compare", str(tmp_path / "out"), "--key", "sun.elevation_deg"]) == 2
