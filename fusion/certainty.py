@@ -27,12 +27,13 @@ camera certainty rules: the paper's camera rules under a high sun on a surface f
 LOW certainty at low sun elevation and where the surface faces away from the sun
 (local incidence near or past 90 deg). Its inputs are ``altitude_m``,
 ``sun_elevation_deg`` and ``incidence_deg``. The per-cell incidence comes from the
-terrain's slope and aspect (:func:`slope_aspect_deg`, :func:`incidence_from_elevation`;
-:func:`landsight.fusion.multisensor.fuse_sensors` takes the elevation from a ground
-sensor's map); where no elevation is known the flat-ground value ``90 -
-sun_elevation_deg`` is used. With a high sun on flat ground the rules give the paper's
-camera certainty, so the two are comparable in a study. A study picks the family with
-:func:`rule_set_name` (``"paper"`` or ``"sun-aware"``).
+terrain's slope and aspect (:func:`surface_gradient`, :func:`slope_aspect_deg`,
+:func:`local_incidence_deg`; :func:`landsight.fusion.multisensor.fuse_sensors` takes the
+elevation from the ground sensors' maps); where no elevation is known the flat-ground
+value ``90 - sun_elevation_deg`` (:func:`flat_incidence_deg`) is used. With a high sun
+on flat ground the rules give the paper's camera certainty, so the two are comparable
+in a study. A study picks the family with :func:`rule_set_name` (``"paper"`` or
+``"sun-aware"``).
 
 Adding a sensor adds its own certainty-rules TOML file (any rule base whose output is
 ``certainty`` on [0, 1]); its name, or a path, goes in
@@ -129,15 +130,16 @@ def local_incidence_deg(slope_deg, aspect_deg, sun_elevation_deg: float,
     return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
-def slope_aspect_deg(elevation_m: np.ndarray,
+def surface_gradient(elevation_m: np.ndarray,
                      cell_size_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Slope and aspect of a north-up elevation grid, by a least-squares plane per 3x3.
+    """Gradient of a north-up elevation grid, by a least-squares plane per 3x3 cells.
 
-    The plane fitted to a cell and its 8 neighbours (equal weights) has the gradient
+    The plane fitted to a cell and its 8 neighbours (equal weights) has
     ``dz/dx = (sum of the east column - sum of the west column) / (6 d)`` and
-    ``dz/dy = (sum of the north row - sum of the south row) / (6 d)``, in the world frame
-    of :mod:`landsight.scenes.grid` (x east = columns, y north = up the rows, row 0 the
-    northern edge).
+    ``dz/dy = (sum of the north row - sum of the south row) / (6 d)``: central
+    differences averaged over the three rows (columns), in the world frame of
+    :mod:`landsight.scenes.grid` (x east along the columns, y north, row 0 the northern
+    edge).
 
     Parameters
     ----------
@@ -148,37 +150,43 @@ def slope_aspect_deg(elevation_m: np.ndarray,
 
     Returns
     -------
-    slope_deg : ndarray (rows, cols), float64
-        ``atan(|grad z|)``, degrees in [0, 90).
-    aspect_deg : ndarray (rows, cols), float64
-        Compass direction the slope faces (downhill, ``-grad z``), degrees clockwise from
-        north (+y) toward east (+x), in [0, 360); 0 on level ground.
-
-    Both are NaN on the grid's border and where any of the 3x3 cells is NaN.
+    dzdx, dzdy : ndarray (rows, cols), float64
+        Rise per metre east and north; NaN on the grid's border and where any of the
+        3x3 cells is NaN.
     """
     d = require_range("cell_size_m", cell_size_m, 0.0, None, low_inclusive=False)
     z = np.pad(np.asarray(elevation_m, dtype=np.float64), 1, constant_values=np.nan)
-    # column sums of the three rows (north..south) and row sums of the three columns
     north, south = z[:-2], z[2:]
     west, east = z[:, :-2], z[:, 2:]
     dzdx = ((east[:-2] + east[1:-1] + east[2:]) - (west[:-2] + west[1:-1] + west[2:])) / (6 * d)
     dzdy = ((north[:, :-2] + north[:, 1:-1] + north[:, 2:])
             - (south[:, :-2] + south[:, 1:-1] + south[:, 2:])) / (6 * d)
-    slope = np.degrees(np.arctan(np.hypot(dzdx, dzdy)))
-    # downhill (-dz/dx east, -dz/dy north) as an azimuth; + 0.0 turns -0.0 into 0.0
-    aspect = np.degrees(np.arctan2(-dzdx + 0.0, -dzdy + 0.0)) % 360.0
-    return slope, aspect
+    return dzdx, dzdy
 
 
-def incidence_from_elevation(elevation_m: np.ndarray, cell_size_m: float,
-                             sun_elevation_deg: float, sun_azimuth_deg: float) -> np.ndarray:
-    """Local incidence (deg) per cell from an elevation grid and the sun direction.
+def slope_aspect_deg(dzdx, dzdy) -> tuple[np.ndarray, np.ndarray]:
+    """Slope and aspect (deg) of a surface with gradient ``(dz/dx, dz/dy)``.
 
-    :func:`slope_aspect_deg` then :func:`local_incidence_deg`; NaN where the slope is
-    (the border, unknown elevation), where the caller falls back to flat ground.
+    Parameters
+    ----------
+    dzdx, dzdy : array_like
+        Rise per metre east (+x) and north (+y), as :func:`surface_gradient` gives.
+
+    Returns
+    -------
+    slope_deg : ndarray, float64
+        ``atan(|grad z|)``, degrees in [0, 90).
+    aspect_deg : ndarray, float64
+        Compass direction the slope faces (downhill, ``-grad z``), degrees clockwise from
+        north toward east, in [0, 360) (0 on level ground) - the convention of
+        :func:`local_incidence_deg` and of the sun's azimuth (:mod:`landsight.scenes.sun`).
     """
-    slope, aspect = slope_aspect_deg(elevation_m, cell_size_m)
-    return local_incidence_deg(slope, aspect, sun_elevation_deg, sun_azimuth_deg)
+    gx = np.asarray(dzdx, dtype=np.float64)
+    gy = np.asarray(dzdy, dtype=np.float64)
+    slope = np.degrees(np.arctan(np.hypot(gx, gy)))
+    # azimuth of (east, north) = (-dz/dx, -dz/dy); + 0.0 turns -0.0 into 0.0
+    aspect = np.degrees(np.arctan2(-gx + 0.0, -gy + 0.0)) % 360.0
+    return slope, aspect
 
 
 def flat_incidence_deg(sun_elevation_deg) -> np.ndarray:

@@ -7,9 +7,9 @@ into the F-hazard and certainty maps (:mod:`landsight.fusion.fuse`). Sensors are
 fourth sensor is one more :class:`landsight.fusion.sensors.SensorMapInput`.
 
 Certainty rules that take the local sun incidence (``incidence_deg``, the sun-aware camera)
-get it on the common grid from the best elevation the step has (:func:`step_elevation`:
-the ``elevation_m`` layer of the finest ground sensor, the lidar in a study) and the sun
-direction in the sensor's ``context``; where no elevation is known, flat ground.
+get it on the common grid from the slopes the ground sensors measured (:func:`step_gradients`:
+the ``elevation_m`` layers of their maps, the finest first - the lidar, then the radar) and
+the sun direction in the sensor's ``context``; where none knows the slope, flat ground.
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ from landsight.fusion.certainty import (
     certainty_factor,
     certainty_inputs,
     flat_incidence_deg,
-    incidence_from_elevation,
     load_certainty_rules,
+    local_incidence_deg,
+    slope_aspect_deg,
+    surface_gradient,
 )
 from landsight.fusion.fuse import FusedMap, FusionForm, fuse_maps
 from landsight.fusion.resample import resample_array
@@ -35,53 +37,72 @@ from landsight.scenes.grid import GeoGrid
 
 #: Map layer holding a ground sensor's own elevation (as the study's lidar and radar maps).
 ELEVATION_LAYER = "elevation_m"
-#: ``incidence_source`` where no elevation is known.
+#: ``incidence_source`` where no slope is known.
 FLAT_GROUND = "flat ground"
 
 
-def step_elevation(sensors, al: Alignment) -> tuple[str, np.ndarray] | None:
-    """The best elevation of the step on the common grid, or None when there is none.
+def step_gradients(sensors, al: Alignment) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The surface gradient each ground sensor measured, on the common grid, finest first.
 
-    The ``elevation_m`` layer of the ground-grid sensor with the finest cell (the lidar
-    beside the radar; ties keep the list order) that knows any cell, area-resampled from
-    where it was placed onto ``al.grid``. One sensor only: two sensors' elevations side
-    by side would make slopes out of their offset. Sensor ``"truth"`` never counts (the
-    spacecraft does not know the truth).
+    For every ground-grid sensor with an ``elevation_m`` layer (never sensor ``"truth"``:
+    the spacecraft does not know the truth), :func:`landsight.fusion.certainty.surface_gradient`
+    on the sensor's own cells where it was placed, then area-resampled onto ``al.grid``
+    (the mean gradient over a common cell). The slope is taken on each sensor's own grid,
+    so neither the seam between two sensors' elevations nor the steps of a coarse grid
+    resampled onto a fine one become slopes.
 
     Returns
     -------
-    (str, ndarray (rows, cols) float64) or None
-        The sensor's name and the elevation in metres, NaN where it is unknown.
+    list of (str, ndarray, ndarray)
+        ``(sensor name, dz/dx, dz/dy)``, each array ``al.grid.shape`` float64, NaN where
+        that sensor knows no slope; sorted by cell size (ties: list order). Empty when no
+        sensor measured a slope.
     """
-    best = None
-    for s, m in zip(sensors, al.placed, strict=True):
+    found = []
+    for k, (s, m) in enumerate(zip(sensors, al.placed, strict=True)):
         if s.in_image_space or s.name == "truth" or ELEVATION_LAYER not in m.layers:
             continue
-        z = np.asarray(m.layers[ELEVATION_LAYER], dtype=np.float64)
-        if np.isfinite(z).any() and (best is None or m.grid.cell_size_m < best[1].grid.cell_size_m):
-            best = (s, m, z)
-    if best is None:
-        return None
-    s, m, z = best
-    # area mean: the common cell is usually the coarser, and the facet is the cell's
-    values, known = resample_array(z, np.isfinite(z), m.grid, al.grid, "area")
-    return s.name, np.where(known, values, np.nan)
+        gx, gy = surface_gradient(np.asarray(m.layers[ELEVATION_LAYER], dtype=np.float64),
+                                  m.grid.cell_size_m)
+        ok = np.isfinite(gx) & np.isfinite(gy)
+        if not ok.any():
+            continue
+        rx, known = resample_array(gx, ok, m.grid, al.grid, "area")
+        ry, _ = resample_array(gy, ok, m.grid, al.grid, "area")
+        found.append((m.grid.cell_size_m, k, s.name, np.where(known, rx, np.nan),
+                      np.where(known, ry, np.nan)))
+    return [(name, gx, gy) for _, _, name, gx, gy in sorted(found, key=lambda f: f[:2])]
 
 
-def _incidence(context: dict, elevation: tuple[str, np.ndarray] | None,
-               grid: GeoGrid) -> tuple[np.ndarray, np.ndarray] | None:
-    """Per-cell incidence for one sensor's context, and where it came from the terrain;
-    None without a sun elevation (:func:`certainty_inputs` then names what is missing)."""
+def _incidence(context: dict, gradients: list,
+               shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Incidence per cell for one sensor's context and the index of the gradient each cell
+    took (-1: flat ground); None without a sun elevation (:func:`certainty_inputs` then
+    names what is missing)."""
     if SUN_ELEVATION_INPUT not in context:
         return None
     el = float(context[SUN_ELEVATION_INPUT])
-    flat = np.broadcast_to(flat_incidence_deg(el), grid.shape)
-    if elevation is None or SUN_AZIMUTH_INPUT not in context:
-        return np.array(flat), np.zeros(grid.shape, bool)
-    inc = incidence_from_elevation(elevation[1], grid.cell_size_m, el,
-                                   float(context[SUN_AZIMUTH_INPUT]))
-    from_terrain = np.isfinite(inc)
-    return np.where(from_terrain, inc, flat), from_terrain
+    inc = np.full(shape, flat_incidence_deg(el), dtype=np.float64)
+    source = np.full(shape, -1, dtype=np.int8)
+    if SUN_AZIMUTH_INPUT not in context:
+        return inc, source
+    az = float(context[SUN_AZIMUTH_INPUT])
+    for k, (_, gx, gy) in enumerate(gradients):
+        take = (source < 0) & np.isfinite(gx)  # the finest sensor that knows the slope
+        slope, aspect = slope_aspect_deg(gx[take], gy[take])
+        inc[take] = local_incidence_deg(slope, aspect, el, az)
+        source[take] = k
+    return inc, source
+
+
+def _incidence_record(gradients: list, counts: np.ndarray) -> dict:
+    """``incidence_source`` and ``incidence_share`` of the metadata (see fuse_sensors)."""
+    labels = [f"{name} elevation" for name, _, _ in gradients] + [FLAT_GROUND]
+    total = max(int(counts.sum()), 1)
+    used = [label for label, n in zip(labels, counts, strict=True) if n]
+    return {"incidence_source": used[0] if used else FLAT_GROUND,
+            "incidence_share": {label: int(n) / total
+                                for label, n in zip(labels, counts, strict=True)}}
 
 
 def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "general",
@@ -115,12 +136,12 @@ def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "ge
         With per-sensor aligned maps and betas; metadata records the forms, rule sets,
         altitudes and the common grid's provenance. When a sensor's rules take
         ``incidence_deg`` and neither its map nor its context has one, the incidence is
-        computed on the common grid from :func:`step_elevation` and the context's
+        computed on the common grid from :func:`step_gradients` and the context's
         ``sun_elevation_deg`` and ``sun_azimuth_deg`` (flat ground, ``90 - elevation``,
-        where the elevation is unknown, on the grid's border, or without an azimuth);
-        the metadata then has ``incidence_source`` (``"<sensor> elevation"`` where any
-        cell came from it, else ``"flat ground"``) and ``incidence_share``, the share of
-        those sensors' known cells on each.
+        where no sensor knows the slope, or everywhere without an azimuth);
+        the metadata then has ``incidence_source`` (``"<sensor> elevation"`` of the
+        finest sensor that gave any cell, else ``"flat ground"``) and ``incidence_share``
+        (each source's share of the known cells of the sensors given the incidence).
     """
     sensors = check_inputs(sensors)
     rule_bases = [load_certainty_rules(s.certainty_rules) for s in sensors]
@@ -128,8 +149,8 @@ def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "ge
     needed = {n for rb in rule_bases for n in rb.input_names}
     al: Alignment = align(sensors, form=placement, grid=grid, methods=methods,
                           cell_size_m=cell_size_m, ground_z_m=ground_z_m, layers=needed)
-    elevation: tuple[str, np.ndarray] | None = None
-    counts = None  # known cells of the sensors given a computed incidence: terrain, flat
+    gradients = None  # computed on first need
+    counts = None  # known cells given a computed incidence, per gradient, then flat ground
     betas = []
     rule_sets = {}
     for s, m, rules in zip(sensors, al.maps, rule_bases, strict=True):
@@ -137,29 +158,20 @@ def fuse_sensors(sensors, *, form: FusionForm = "literal", placement: Form = "ge
         layers = dict(m.layers)
         if (INCIDENCE_INPUT in rules.input_names and INCIDENCE_INPUT not in layers
                 and INCIDENCE_INPUT not in s.context):
-            if counts is None:
-                elevation, counts = step_elevation(sensors, al), [0, 0]
-            got = _incidence(s.context, elevation, al.grid)
+            if gradients is None:
+                gradients = step_gradients(sensors, al)
+                counts = np.zeros(len(gradients) + 1, dtype=np.int64)
+            got = _incidence(s.context, gradients, al.grid.shape)
             if got is not None:
-                layers[INCIDENCE_INPUT], from_terrain = got
-                counts[0] += int((from_terrain & m.known).sum())
-                counts[1] += int((~from_terrain & m.known).sum())
+                layers[INCIDENCE_INPUT], source = got
+                bins = np.where(source < 0, len(gradients), source)  # flat ground last
+                counts += np.bincount(bins[m.known], minlength=len(counts))
         inputs = certainty_inputs(rules, s.altitude_m, s.context, layers)
         betas.append(certainty_factor(rules, inputs, unknown=m.unknown, shape=al.grid.shape))
     meta = {"placement": placement, "certainty_rules": rule_sets,
             "altitude_m": {s.name: s.altitude_m for s in sensors},
             "ground_z_m": al.ground_z_m, "centroids_m": al.centroids_m.tolist()}
     if counts is not None:
-        meta.update(_incidence_record(elevation, counts))
+        meta.update(_incidence_record(gradients, counts))
     return fuse_maps(al.maps, betas, names=[s.name for s in sensors], output=output,
                      form=form, metadata=meta)
-
-
-def _incidence_record(elevation, counts) -> dict:
-    """``incidence_source`` and ``incidence_share`` of the metadata (see fuse_sensors)."""
-    total = max(sum(counts), 1)
-    if elevation is None:
-        return {"incidence_source": FLAT_GROUND, "incidence_share": {FLAT_GROUND: 1.0}}
-    label = f"{elevation[0]} elevation"
-    return {"incidence_source": label if counts[0] else FLAT_GROUND,
-            "incidence_share": {label: counts[0] / total, FLAT_GROUND: counts[1] / total}}

@@ -7,7 +7,9 @@ of two independent groups.
 
 * **Site safety** (a yes/no per sample): McNemar's exact test on the discordant pairs
   (two-sided binomial test of ``a_only`` against ``a_only + b_only`` at 1/2), and the
-  difference of the two safe shares with a percentile bootstrap interval over pairs.
+  difference of the two safe shares with Newcombe's (1998) hybrid score interval for
+  paired proportions (his method 10, built on Wilson intervals). A bootstrap would give
+  a zero-width interval whenever no pair is discordant; this one does not.
 * **Map rates** (missed-hazard and false-alarm rates of the fused map, per sample): the
   mean paired difference with a percentile bootstrap interval over pairs.
 
@@ -25,6 +27,7 @@ import numpy as np
 from scipy import stats
 
 from landsight.core.errors import InputError
+from landsight.studies.metrics import wilson_interval
 
 #: Bootstrap resamples and interval level of every paired interval.
 BOOTSTRAP_RESAMPLES = 10_000
@@ -77,6 +80,33 @@ def mcnemar_exact_p(a_only: int, b_only: int) -> float:
     if n == 0:
         return 1.0
     return float(stats.binomtest(int(a_only), n, 0.5).pvalue)
+
+
+def newcombe_paired_interval(both: int, a_only: int, b_only: int, neither: int,
+                             z: float = 1.959963984540054) -> Difference:
+    """Difference ``p_a - p_b`` of two paired proportions with Newcombe's hybrid score
+    interval (Newcombe 1998, Statistics in Medicine 17, 2635-2650, method 10).
+
+    ``p_a = (both + a_only) / n``, ``p_b = (both + b_only) / n``; each gets its Wilson
+    interval ``(l, u)``, and with the phi coefficient of the 2 x 2 table (0 where a margin
+    is empty) ``L = d - sqrt((p_a - l_a)^2 - 2 phi (p_a - l_a)(u_b - p_b) + (u_b - p_b)^2)``,
+    ``U = d + sqrt((u_a - p_a)^2 - 2 phi (u_a - p_a)(p_b - l_b) + (p_b - l_b)^2)``.
+    """
+    a, b, c, d = (int(v) for v in (both, a_only, b_only, neither))
+    n = a + b + c + d
+    if n == 0:
+        return Difference(math.nan, math.nan, math.nan, 0)
+    pa, pb = (a + b) / n, (a + c) / n
+    la, ua = wilson_interval(a + b, n, z)
+    lb, ub = wilson_interval(a + c, n, z)
+    den = math.sqrt((a + b) * (c + d) * (a + c) * (b + d))
+    phi = (a * d - b * c) / den if den > 0 else 0.0
+    diff = pa - pb
+    low = diff - math.sqrt(max((pa - la) ** 2 - 2 * phi * (pa - la) * (ub - pb)
+                               + (ub - pb) ** 2, 0.0))
+    high = diff + math.sqrt(max((ua - pa) ** 2 - 2 * phi * (ua - pa) * (pb - lb)
+                                + (pb - lb) ** 2, 0.0))
+    return Difference(diff, max(low, -1.0), min(high, 1.0), n)
 
 
 def bootstrap_mean(diffs: np.ndarray, resamples: int = BOOTSTRAP_RESAMPLES,
@@ -162,5 +192,6 @@ def paired_comparison(records: list[dict], key: str = "suite", a: str | None = N
         a_only_safe=a_only, b_only_safe=b_only,
         neither_safe=int((~safe[:, 0] & ~safe[:, 1]).sum()),
         mcnemar_p=mcnemar_exact_p(a_only, b_only),
-        safe_difference=bootstrap_mean(safe[:, 0].astype(float) - safe[:, 1].astype(float)),
+        safe_difference=newcombe_paired_interval(int((safe[:, 0] & safe[:, 1]).sum()), a_only,
+                                                 b_only, int((~safe[:, 0] & ~safe[:, 1]).sum())),
         rate_differences=rates)

@@ -33,7 +33,9 @@ from pathlib import Path
 import pandas as pd
 
 from landsight.core.errors import InputError
+from landsight.studies.config import REPLICATES_KEY
 from landsight.studies.store import RECORD_FILE, STUDY_FILE, StudyStore
+from landsight.studies.sweep import REPLICATE_KEY
 
 SENSORS = ("camera", "lidar", "radar")
 #: The maps scored per sample: each sensor's T-hazard map and the fused F-hazard map.
@@ -43,9 +45,10 @@ MAP_SCORES = {"missed_hazard_rate": "n_truly_unsafe", "false_alarm_rate": "n_tru
               "certainty": "n_known"}
 #: Shadow scores (``record["metrics"]["shadow"][map]``) and the cells each is over.
 SHADOW_SCORES = {f"{cond}_safe_called_unsafe": f"n_{cond}_safe" for cond in ("shadowed", "lit")}
-#: Swept keys that replicate a measurement (pooled), never an x axis.
+#: Swept keys that replicate a measurement (pooled), never an x axis; ``replicate`` is
+#: the replicate number of ``[sweep] replicates = N`` (:mod:`landsight.studies.sweep`).
 REPLICATE_KEYS = frozenset({"seed", "terrain.seed", "site.target_x_m", "site.target_y_m",
-                            "spacecraft.x_m", "spacecraft.y_m"})
+                            "spacecraft.x_m", "spacecraft.y_m", REPLICATE_KEY})
 #: Axis labels of well-known parameters (others are derived from the key's unit suffix).
 PARAM_LABELS = {
     "sun.elevation_deg": "Sun elevation (deg)",
@@ -132,6 +135,12 @@ class StudyResults:
     def descents(self) -> list[int]:
         """Indices of the records that are descents."""
         return [i for i, s in enumerate(self.steps) if s]
+
+    @cached_property
+    def replicates(self) -> list[int]:
+        """Per record, its replicate number (0 for a study without replicates)."""
+        reps = [to_float(r.get("replicate", 0)) for r in self.records]
+        return [int(v) if math.isfinite(v) else 0 for v in reps]
 
     @cached_property
     def samples(self) -> pd.DataFrame:
@@ -276,7 +285,9 @@ def load_results(root: str | os.PathLike) -> StudyResults:
     if not records:
         raise InputError("DIR", f"{root} holds no finished sample (no samples/*/{RECORD_FILE}"
                                 f"; {len(failures)} failed); run the study first")
-    keys: list[str] = list(study.get("config", {}).get("sweep", {}) or {})
+    # "replicates = N" is a count, not a swept value: the records' overrides say
+    # "replicate" (the number of each replicate) instead
+    keys = [k for k in study.get("config", {}).get("sweep", {}) or {} if k != REPLICATES_KEY]
     for r in records:
         for k in r.get("overrides", {}):
             if k not in keys:
@@ -301,6 +312,11 @@ class SweepRoles:
     x: tuple
     groups: tuple
     replicates: tuple
+
+    def others(self, *keys: str) -> list[str]:
+        """The swept keys that vary and are not pooled (groups, then x axes), less
+        ``keys``: what a figure of ``keys`` must split into series or facets."""
+        return [k for k in (*self.groups, *self.x) if k not in keys]
 
 
 def sweep_roles(params: dict) -> SweepRoles:

@@ -1,9 +1,10 @@
-"""Figures of counts: shares and error rates with 95 % Wilson intervals, confusion matrices.
+"""Figures of counts: shares and rates as bars with their intervals, confusion matrices.
 
 The share of truly safe sites per sensor suite (paper section III, the suite
-comparison), error-rate bars per group pooled by cell counts, and confusion matrices
-``C[true, pred]`` per sensor. Error bars are 95 % Wilson score intervals
-(:func:`landsight.studies.metrics.wilson_interval`).
+comparison) with 95 % Wilson score intervals
+(:func:`landsight.studies.metrics.wilson_interval`), bars of per-group rates with the
+intervals the caller computed (e.g. bootstrap intervals of the mean over samples), and
+confusion matrices ``C[true, pred]`` per sensor.
 """
 
 from __future__ import annotations
@@ -51,11 +52,11 @@ def plot_proportions(labels: Sequence[str], successes: Sequence[int], totals: Se
         xs = np.arange(len(labels))
         cols = list(colors) if colors is not None else ["#7F7F7F"] * len(labels)
         ax.bar(xs, np.nan_to_num(share), width=0.6, color=cols, alpha=0.85,
-               edgecolor="#333333", linewidth=0.6)
+               edgecolor="#333333", linewidth=0.6, label="share")
         # clip: at 0/n or n/n the interval end equals the share up to rounding
         err = np.clip(np.vstack([share - ci[:, 0], ci[:, 1] - share]), 0, None)
         ax.errorbar(xs, share, yerr=err, fmt="none", ecolor="#000000", elinewidth=1.2,
-                    capsize=5)
+                    capsize=5, label="share")
         for xi, a, b, top in zip(xs, k, n, ci[:, 1], strict=True):
             text = f"{a}/{b}" if b else "n = 0"
             ax.annotate(text, (xi, 0 if np.isnan(top) else top), xytext=(0, 4),
@@ -99,7 +100,7 @@ def plot_confusion_matrices(matrices: dict[str, np.ndarray],
             m = np.asarray(m, dtype=np.int64)
             rows = m.sum(axis=1, keepdims=True)
             share = np.divide(m, rows, out=np.zeros(m.shape, float), where=rows > 0)
-            im = ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
+            im = ax.imshow(share, cmap="Blues", vmin=0, vmax=1, label=name)
             for i in range(k):
                 for j in range(k):
                     ax.text(j, i, f"{m[i, j]}\n{100 * share[i, j]:.0f} %", ha="center",
@@ -124,36 +125,54 @@ def plot_confusion_matrices(matrices: dict[str, np.ndarray],
 
 @dataclass(frozen=True)
 class RateBarPanel:
-    """One axes of error-rate bars: groups along x, one bar per series within a group.
+    """One axes of bars: groups along x, one bar per series within a group.
 
     Parameters
     ----------
     title, ylabel : str
         Axes title and y label.
-    errors, cells : ndarray (n_groups, n_series) of int
-        Pooled counts: cells in error and cells at risk of the error; a series with
-        ``cells == 0`` in a group (e.g. a sensor not in that suite) gets no bar.
+    value, ci_low, ci_high : ndarray (n_groups, n_series) of float
+        Bar heights (e.g. a mean of per-sample rates) and their interval; a NaN
+        interval (a single sample) draws no error bar.
+    n : ndarray (n_groups, n_series) of int
+        What each bar is over (samples, pairs); a series with ``n == 0`` in a group (e.g.
+        a sensor not in that suite) gets no bar.
     """
 
     title: str
     ylabel: str
-    errors: np.ndarray
-    cells: np.ndarray
+    value: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    n: np.ndarray
+
+
+def _check_bars(p: RateBarPanel, shape: tuple[int, int]) -> None:
+    for name in ("value", "ci_low", "ci_high", "n"):
+        if np.shape(getattr(p, name)) != shape:
+            raise InputError("value", f"panel {p.title!r}: {name} must be (n_groups, "
+                                      f"n_series) = {shape}, got {np.shape(getattr(p, name))}")
+    if np.any(np.asarray(p.n) < 0):
+        raise InputError("n", f"panel {p.title!r}: counts must be >= 0")
 
 
 def plot_rate_bars(panels: Sequence[RateBarPanel], group_labels: Sequence[str],
-                   series: Sequence[str], title: str | None = None) -> Figure:
-    """Grouped bars of error rates (errors / cells) with 95 % Wilson score intervals.
+                   series: Sequence[str], title: str | None = None,
+                   interval_label: str = "bars: 95 % CI") -> Figure:
+    """Grouped bars with their intervals and the ``n`` of each bar.
 
     Parameters
     ----------
     panels : sequence of RateBarPanel
-        One axes each (e.g. missed-hazard rate, false-alarm rate), side by side.
+        One axes each (e.g. missed-hazard rate, false-alarm rate), side by side. Values
+        may be negative (differences): the y axis then spans them and draws zero.
     group_labels : sequence of str
         The n_groups group names (e.g. sensor suites) along x.
     series : sequence of str
         The n_series names within a group (sensors and "fused"); each keeps its
         sensor colour (:data:`SENSOR_COLORS`).
+    interval_label : str
+        What the error bars are, written in each axes.
     """
     if not panels:
         raise InputError("panels", "need at least one panel")
@@ -161,49 +180,52 @@ def plot_rate_bars(panels: Sequence[RateBarPanel], group_labels: Sequence[str],
     if ng == 0 or ns == 0:
         raise InputError("group_labels", "need at least one group and one series")
     for p in panels:
-        k = np.asarray(p.errors)
-        n = np.asarray(p.cells)
-        if k.shape != (ng, ns) or n.shape != (ng, ns):
-            raise InputError("errors", f"panel {p.title!r}: errors and cells must be "
-                                       f"(n_groups, n_series) = {(ng, ns)}, got {k.shape}, "
-                                       f"{n.shape}")
-        if np.any(k < 0) or np.any(k > n):
-            raise InputError("errors", f"panel {p.title!r}: must satisfy 0 <= errors <= cells")
+        _check_bars(p, (ng, ns))
     width = 0.8 / ns
     with matplotlib.rc_context(STYLE):
-        fig = new_figure(max(3.4, 0.45 * ng * ns + 1.4) * len(panels), 3.5)
+        fig = new_figure(max(3.4, 0.45 * ng * ns + 1.4) * len(panels), 3.6)
         axes = fig.subplots(1, len(panels), squeeze=False)[0]
         for ax, p in zip(axes, panels, strict=True):
-            k = np.asarray(p.errors, dtype=np.int64)
-            n = np.asarray(p.cells, dtype=np.int64)
-            top = 0.0
+            v, lo, hi = (np.asarray(a, dtype=float) for a in (p.value, p.ci_low, p.ci_high))
+            n = np.asarray(p.n, dtype=np.int64)
+            tops, bottoms = [0.0], [0.0]
             for gi in range(ng):
-                present = [si for si in range(ns) if n[gi, si] > 0]
+                present = [si for si in range(ns) if n[gi, si] > 0 and np.isfinite(v[gi, si])]
                 # the bars of a group sit centred on its tick, without gaps for absent series
                 offs = (np.arange(len(present)) - 0.5 * (len(present) - 1)) * width
                 for off, si in zip(offs, present, strict=True):
-                    rate = k[gi, si] / n[gi, si]
-                    lo, hi = wilson_interval(int(k[gi, si]), int(n[gi, si]))
-                    x = gi + off
-                    ax.bar(x, rate, width=0.92 * width, color=sensor_color(series[si]),
-                           alpha=0.85, edgecolor="#333333", linewidth=0.5)
-                    ax.errorbar([x], [rate], yerr=[[max(rate - lo, 0.0)], [max(hi - rate, 0.0)]],
-                                fmt="none", ecolor="#000000", elinewidth=1.0, capsize=3)
-                    ax.annotate(f"{100 * rate:.0f}" if rate >= 0.095 else f"{100 * rate:.1f}",
-                                (x, hi), xytext=(0, 2), textcoords="offset points",
-                                ha="center", va="bottom", fontsize=6.5)
-                    top = max(top, hi)
+                    x, y = gi + off, v[gi, si]
+                    ax.bar(x, y, width=0.92 * width, color=sensor_color(series[si]),
+                           alpha=0.85, edgecolor="#333333", linewidth=0.5, label=series[si])
+                    top, bottom = max(y, 0.0), min(y, 0.0)
+                    if np.isfinite(lo[gi, si]) and np.isfinite(hi[gi, si]):
+                        ax.errorbar([x], [y], yerr=[[max(y - lo[gi, si], 0.0)],
+                                                    [max(hi[gi, si] - y, 0.0)]],
+                                    fmt="none", ecolor="#000000", elinewidth=1.0, capsize=3,
+                                    label=series[si])
+                        top, bottom = max(top, hi[gi, si]), min(bottom, lo[gi, si])
+                    pct = f"{100 * y:.0f}" if abs(y) >= 0.095 else f"{100 * y:.1f}"
+                    ax.annotate(f"{pct}\nn={n[gi, si]}", (x, top), xytext=(0, 2),
+                                textcoords="offset points", ha="center", va="bottom",
+                                fontsize=6)
+                    tops.append(top)
+                    bottoms.append(bottom)
             ax.set_xticks(np.arange(ng), list(group_labels))
             ax.set_xlim(-0.6, ng - 0.4)
-            ax.set_ylim(0, min(1.08, max(0.05, 1.18 * top)))
+            if min(bottoms) < 0:  # differences: both signs, zero drawn
+                span = max(tops) - min(bottoms) or 0.05
+                ax.set_ylim(min(bottoms) - 0.08 * span, max(tops) + 0.25 * span)
+                ax.axhline(0.0, color="#888888", linewidth=0.8)
+            else:
+                ax.set_ylim(0, min(1.12, max(0.05, 1.25 * max(tops))))
             ax.set_ylabel(p.ylabel)
             ax.set_title(p.title)
             ax.grid(axis="x", visible=False)
-            ax.text(0.99, 0.995, "labels: rate in %; bars: 95 % Wilson interval",
+            ax.text(0.99, 0.995, f"labels: value in %, n; {interval_label}",
                     transform=ax.transAxes, ha="right", va="top", fontsize=6.5,
                     color="#444444")
         drawn = [s for si, s in enumerate(series)
-                 if any(np.asarray(p.cells)[:, si].any() for p in panels)]
+                 if any((np.asarray(p.n)[:, si] > 0).any() for p in panels)]
         fig.legend(handles=[Patch(facecolor=sensor_color(s), edgecolor="#333333", label=s)
                             for s in drawn], loc="outside lower center", ncol=max(1, len(drawn)),
                    frameon=False)

@@ -1,9 +1,11 @@
-"""Curves against a swept parameter: one axes per panel, one line (and band) per series.
+"""Curves against a swept parameter: one axes per panel, one line per series with its
+interval (a band or error bars) and, above each x, what the points there are over (n).
 
-The error curves of a study report (:mod:`landsight.studies.figures.errors`): hazard-map
-errors against ground truth over a swept parameter or over altitude during a descent,
-and shadow misclassification against sun elevation. Each line keeps its sensor's colour
-(:data:`landsight.studies.figures.style.SENSOR_COLORS`).
+The curves of a study report: hazard-map errors against ground truth over a swept
+parameter or over altitude during a descent (:mod:`landsight.studies.figures.errors`,
+:mod:`~landsight.studies.figures.descent`), shadow misclassification against sun
+elevation, site safety against a swept parameter and paired differences. Each line keeps
+its sensor's colour (:data:`landsight.studies.figures.style.SENSOR_COLORS`).
 """
 
 from __future__ import annotations
@@ -21,23 +23,35 @@ from landsight.studies.figures.style import STYLE, grid_shape, new_figure, panel
 
 @dataclass(frozen=True)
 class Curve:
-    """One line of a curve panel, in its sensor's colour, with an optional band.
+    """One line of a curve panel, in its sensor's colour, with an optional interval.
 
     Parameters
     ----------
     label : str
-        Legend entry.
+        Legend entry (and the label of every artist of the series).
     x, y : ndarray (n,)
         Abscissa (units of the panel's x label) and value; NaN values leave gaps.
     sensor : str
-        Sets the colour (see :data:`SENSOR_COLORS`).
+        Sets the colour (see :data:`SENSOR_COLORS`); a name that is not a sensor's
+        takes ``color``.
     lo, hi : ndarray (n,), optional
-        A band drawn around the line (e.g. the range over replicate samples).
+        The interval of each point (e.g. a 95 % bootstrap interval of the mean), drawn
+        as a band (``interval="band"``) or error bars (``"bars"``); NaN where there is
+        none (a point over a single sample).
+    n : ndarray (n,) of int, optional
+        What each point is over (samples, trials); the panel writes it above each x.
+    point_labels : sequence of str, optional
+        A text per point drawn beside it (at the bottom of the axes where ``y`` is NaN,
+        so that an empty point says why).
     linestyle, marker : str
         Matplotlib line style and marker.
     linewidth, zorder : float, optional
         Line width (points) and drawing order; default the style's. A wide line drawn
         under the others keeps both visible where two curves coincide.
+    color : str, optional
+        Overrides the sensor colour.
+    interval : {"band", "bars"}
+        How ``lo``/``hi`` are drawn.
     """
 
     label: str
@@ -46,26 +60,79 @@ class Curve:
     sensor: str = "fused"
     lo: np.ndarray | None = None
     hi: np.ndarray | None = None
+    n: np.ndarray | None = None
+    point_labels: Sequence[str] | None = None
     linestyle: str = "-"
     marker: str = "o"
     linewidth: float | None = None
     zorder: float | None = None
+    color: str | None = None
+    interval: str = "band"
 
 
 @dataclass(frozen=True)
 class CurvePanel:
-    """One axes of curves sharing x; ``ylim`` None means automatic."""
+    """One axes of curves sharing x; ``ylim`` None means automatic; ``zero_line`` draws
+    y = 0 (for differences); ``note`` is written across an axes (e.g. why it is empty)."""
 
     title: str
     ylabel: str
     curves: Sequence[Curve]
     ylim: tuple[float, float] | None = (0.0, 1.0)
+    zero_line: bool = False
+    note: str = ""
+
+
+def _n_text(values: set[int]) -> str:
+    """``"n=3"`` for one count, ``"n=2-3"`` for several."""
+    return f"n={min(values)}" if len(values) == 1 else f"n={min(values)}-{max(values)}"
+
+
+def _draw_n_row(ax, panel: CurvePanel) -> None:
+    """What each x is over, written just inside the top of the axes."""
+    per_x: dict[float, set[int]] = {}
+    for c in panel.curves:
+        if c.n is None:
+            continue
+        for xv, nv in zip(np.asarray(c.x, float), np.asarray(c.n), strict=True):
+            per_x.setdefault(float(xv), set()).add(int(nv))
+    for xv, ns in per_x.items():
+        ax.annotate(_n_text(ns), (xv, 1.0), xycoords=("data", "axes fraction"),
+                    xytext=(0, -2), textcoords="offset points", ha="center", va="top",
+                    fontsize=6.5, color="#444444")
+
+
+def _draw_curve(ax, c: Curve):
+    """One curve with its interval and point labels; returns its line."""
+    x = np.asarray(c.x, dtype=float)
+    y = np.asarray(c.y, dtype=float)
+    order = np.argsort(x, kind="stable")
+    color = c.color or sensor_color(c.sensor)
+    extra = {k: v for k, v in (("linewidth", c.linewidth), ("zorder", c.zorder))
+             if v is not None}
+    (line,) = ax.plot(x[order], y[order], color=color, linestyle=c.linestyle,
+                      marker=c.marker, label=c.label, **extra)
+    if c.lo is not None and c.hi is not None:
+        lo, hi = np.asarray(c.lo, float)[order], np.asarray(c.hi, float)[order]
+        if c.interval == "bars":
+            ok = np.isfinite(lo) & np.isfinite(hi) & np.isfinite(y[order])
+            err = np.clip(np.vstack([y[order] - lo, hi - y[order]]), 0, None)[:, ok]
+            ax.errorbar(x[order][ok], y[order][ok], yerr=err, fmt="none", ecolor=color,
+                        elinewidth=1.0, capsize=3, alpha=0.9, label=c.label)
+        else:  # NaN ends leave gaps: no band at a point over a single sample
+            ax.fill_between(x[order], lo, hi, color=color, alpha=0.15, linewidth=0,
+                            label=c.label)
+    for xv, yv, text in zip(x, y, c.point_labels or (), strict=False):
+        at = (xv, yv) if np.isfinite(yv) else (xv, 0.02)
+        ax.annotate(text, at, xycoords="data" if np.isfinite(yv) else ("data", "axes fraction"),
+                    xytext=(4, 3), textcoords="offset points", fontsize=6.5, color=color)
+    return line
 
 
 def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | None = None,
                       panel_width_in: float = 3.6, height_in: float = 3.2,
                       ncols: int | None = None, xscale: str = "linear",
-                      invert_x: bool = False) -> Figure:
+                      invert_x: bool = False, interval_label: str | None = None) -> Figure:
     """Panels of curves against one swept parameter, in a row (or rows of ``ncols``).
 
     Parameters
@@ -84,6 +151,9 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
         Scale of the x axes; log axes are labelled with plain numbers (1-2-5 ticks).
     invert_x : bool
         Draw x decreasing to the right (e.g. altitude during a descent).
+    interval_label : str, optional
+        What the intervals are (e.g. ``"shaded: 95 % CI of the mean"``), written under
+        the legend.
     """
     nrows, ncols = grid_shape(len(panels), len(panels) if ncols is None else int(ncols))
     if xscale not in ("linear", "log"):
@@ -93,32 +163,29 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
         axes = panel_axes(fig, nrows, ncols, len(panels))
         handles: dict[str, object] = {}
         for ax, panel in zip(axes, panels, strict=True):
+            if panel.zero_line:
+                ax.axhline(0.0, color="#888888", linewidth=0.8, zorder=0.5)
             for c in panel.curves:
-                x = np.asarray(c.x, dtype=float)
-                y = np.asarray(c.y, dtype=float)
-                order = np.argsort(x, kind="stable")
-                color = sensor_color(c.sensor)
-                extra = {k: v for k, v in (("linewidth", c.linewidth), ("zorder", c.zorder))
-                         if v is not None}
-                (line,) = ax.plot(x[order], y[order], color=color, linestyle=c.linestyle,
-                                  marker=c.marker, label=c.label, **extra)
-                if c.lo is not None and c.hi is not None:
-                    ax.fill_between(x[order], np.asarray(c.lo, float)[order],
-                                    np.asarray(c.hi, float)[order], color=color, alpha=0.15,
-                                    linewidth=0)
-                handles.setdefault(c.label, line)
+                handles.setdefault(c.label, _draw_curve(ax, c))
+            _draw_n_row(ax, panel)
+            if panel.note:
+                ax.text(0.5, 0.5, panel.note, transform=ax.transAxes, ha="center",
+                        va="center", fontsize=8, color="#444444", wrap=True)
             ax.set_title(panel.title)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(panel.ylabel)
-            if panel.ylim is not None:
-                ax.set_ylim(*panel.ylim)
+            lo, hi = panel.ylim if panel.ylim is not None else ax.get_ylim()
+            ax.set_ylim(lo, hi + 0.08 * (hi - lo))  # room above the data for the row of n
             if xscale == "log":
                 _plain_log_axis(ax.xaxis)
             if invert_x:
                 ax.invert_xaxis()
         if handles:
-            fig.legend(list(handles.values()), list(handles), loc="outside lower center",
-                       ncol=min(len(handles), 4), frameon=False)
+            leg = fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                             ncol=min(len(handles), 4), frameon=False,
+                             title=interval_label)
+            if interval_label:
+                leg.get_title().set_fontsize(7)
         if title:
             fig.suptitle(title, fontsize=11)
     return fig

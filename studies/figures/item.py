@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
-from landsight.studies.figures.style import save_png
+from landsight.studies.figures.style import count_series, save_png
 from landsight.studies.store import atomic_write_bytes
 
 
@@ -26,6 +26,9 @@ class FigureItem:
         The written files; ``png`` is None when ``note`` says why there is no image.
     note : str
         Why the figure is missing (empty when it is there).
+    series_per_axis : tuple of int
+        Per axes of the figure, the series drawn in it
+        (:func:`landsight.studies.figures.style.count_series`); empty without a figure.
     """
 
     key: str
@@ -34,6 +37,12 @@ class FigureItem:
     png: Path | None = None
     csv: Path | None = None
     note: str = ""
+    series_per_axis: tuple[int, ...] = ()
+
+    @property
+    def max_series(self) -> int:
+        """The most series drawn in one axes (0 without a figure)."""
+        return max(self.series_per_axis, default=0)
 
 
 def write_csv(path: Path, table: pd.DataFrame | list[dict] | dict) -> Path:
@@ -43,12 +52,15 @@ def write_csv(path: Path, table: pd.DataFrame | list[dict] | dict) -> Path:
     return atomic_write_bytes(path, frame.to_csv(index=False).encode())
 
 
-def write_figure(fig: Figure, table: pd.DataFrame | list[dict], out_dir: Path, key: str
-                 ) -> tuple[Path, Path]:
-    """Write ``fig`` as ``out_dir/key.png`` and ``table`` as ``out_dir/key.csv``; the
-    figure is cleared afterwards (its memory freed). Returns ``(png, csv)``."""
+def write_figure(fig: Figure, table: pd.DataFrame | list[dict], out_dir: Path, key: str,
+                 title: str, caption: str) -> FigureItem:
+    """Write ``fig`` as ``out_dir/key.png`` and ``table`` as ``out_dir/key.csv`` and return
+    the figure's item, with the series it drew per axes; the figure is cleared afterwards
+    (its memory freed)."""
+    series = count_series(fig)
     try:
         png = save_png(fig, out_dir / f"{key}.png")
     finally:
         fig.clear()
-    return png, write_csv(out_dir / f"{key}.csv", table)
+    return FigureItem(key, title, caption, png, write_csv(out_dir / f"{key}.csv", table),
+                      series_per_axis=series)

@@ -27,6 +27,9 @@ UNKNOWN_COLOR = (120 / 255, 40 / 255, 40 / 255)
 #: Line styles that tell groups (suites, rule sets) apart within one sensor colour.
 GROUP_LINESTYLES = ("-", "--", ":", "-.")
 GROUP_MARKERS = ("o", "s", "^", "D", "v", "P")
+#: Colours of series that are not sensors (suites, rule sets), Okabe-Ito colours apart
+#: from the sensors' own.
+GROUP_COLORS = ("#1A1A1A", "#CC79A7", "#56B4E9", "#D55E00")
 #: Site and target markers on maps (and in the 3-D view).
 SITE_COLOR = "#D55E00"
 TARGET_COLOR = "#56B4E9"
@@ -65,6 +68,19 @@ def save_png(fig: Figure, path: str | Path, dpi: int = 150) -> Path:
         fig.savefig(path, format="png", dpi=dpi, facecolor="white", bbox_inches="tight",
                     pad_inches=0.08)  # legends below wide panels never clipped
     return path
+
+
+def count_series(fig: Figure) -> tuple[int, ...]:
+    """Per axes of ``fig`` (colour bars included, with 0), the number of series drawn:
+    distinct labels of its lines, bars, bands, images and error bars. Drawing functions
+    label every artist of a series with the series' name (matplotlib names unlabelled
+    artists ``_child...``, which do not count)."""
+    counts = []
+    for ax in fig.axes:
+        artists = [*ax.lines, *ax.collections, *ax.patches, *ax.images, *ax.containers]
+        labels = {a.get_label() for a in artists}
+        counts.append(sum(1 for lab in labels if lab and not lab.startswith("_")))
+    return tuple(counts)
 
 
 def grid_shape(n_panels: int, ncols: int) -> tuple[int, int]:

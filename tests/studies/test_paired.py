@@ -56,3 +56,24 @@ def test_pairs_share_every_other_value_and_the_replicate():
         paired_comparison(records, key="sun.elevation_deg")
     with pytest.raises(InputError, match="--a"):
         paired_comparison(records, a="radar")
+
+
+def test_newcombe_interval_for_paired_proportions():
+    from landsight.studies.metrics import wilson_interval
+    from landsight.studies.paired import newcombe_paired_interval
+
+    # no discordant pair: the difference is 0 and the interval is the Wilson half-width
+    # of the shared proportion on either side, not a zero-width interval
+    d = newcombe_paired_interval(100, 0, 0, 0)
+    low, _ = wilson_interval(100, 100)
+    assert d.mean == 0.0 and d.ci_low == pytest.approx(-(1 - low)) and \
+        d.ci_high == pytest.approx(1 - low)
+    # swapping the two values mirrors the interval
+    e, f = newcombe_paired_interval(30, 12, 3, 55), newcombe_paired_interval(30, 3, 12, 55)
+    assert e.mean == pytest.approx(9 / 100) and f.mean == pytest.approx(-e.mean)
+    assert (e.ci_low, e.ci_high) == pytest.approx((-f.ci_high, -f.ci_low))
+    assert e.ci_low < e.mean < e.ci_high and 0 < e.ci_low  # 12 vs 3: clearly positive
+    # with independent margins (phi = 0) it is Newcombe's unpaired hybrid interval
+    g = newcombe_paired_interval(25, 25, 25, 25)
+    la, ua = wilson_interval(50, 100)
+    assert g.ci_high == pytest.approx(np.hypot(ua - 0.5, 0.5 - la))
