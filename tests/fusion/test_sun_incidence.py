@@ -145,7 +145,7 @@ def test_crater_under_a_low_sun_lowers_the_camera_on_the_wall_facing_away():
 def test_level_elevation_gives_one_camera_certainty():
     fm = fuse_sensors([camera(), ground("lidar", np.full(GRID.shape, -3.0))])
     np.testing.assert_allclose(fm.betas[0], FLAT_BETA, rtol=1e-6)
-    assert fm.betas[0].std() == 0.0
+    assert np.ptp(fm.betas[0]) < 1e-6  # one value (a slope of 0 is 70 deg up to round-off)
     assert fm.metadata["incidence_source"] == "lidar elevation"
 
 
