@@ -151,8 +151,8 @@ def surface_gradient(elevation_m: np.ndarray,
     Returns
     -------
     dzdx, dzdy : ndarray (rows, cols), float64
-        Rise per metre east and north; NaN on the grid's border and where any of the
-        3x3 cells is NaN.
+        Rise per metre east and north; NaN on the grid's border and where one of the 8
+        neighbours is NaN (the centre cell does not enter the plane's gradient).
     """
     d = require_range("cell_size_m", cell_size_m, 0.0, None, low_inclusive=False)
     z = np.pad(np.asarray(elevation_m, dtype=np.float64), 1, constant_values=np.nan)

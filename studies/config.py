@@ -36,7 +36,7 @@ from landsight.renderers.radar import BEAMWIDTH_DEG_RANGE, RadarModel
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
 from landsight.scenes.surface import REFLECTANCE_MODELS
 from landsight.studies.config_types import Angle, Finite, PositiveFloat, Strict, default_of, within
-from landsight.studies.provenance import config_hash
+from landsight.studies.provenance import config_hash, input_file_digests
 from landsight.studies.validation import format_validation_error
 
 SCHEMA_VERSION = 1
@@ -435,30 +435,6 @@ class StudyConfig(Strict):
         resumes into a study scored with the old one."""
         return config_hash({"config": self.model_dump(mode="json"),
                             "files": input_file_digests(self)})
-
-
-def input_file_digests(study: StudyConfig) -> dict[str, str]:
-    """SHA-256 of the shipped rule bases, certainty rules and lander presets, and of every
-    ``.toml`` path the config or its sweep names (``rules.*``, ``lander.preset``)."""
-    import hashlib
-
-    from landsight.fusion.certainty import RULES_DIR as CERTAINTY_DIR
-    from landsight.hazard.lander import LANDERS_DIR
-    from landsight.hazard.rulebases import RULES_DIR
-
-    paths = {p for d in (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR) for p in d.glob("*.toml")}
-    named = [study.rules.lidar, study.rules.radar, study.rules.camera, study.lander.preset]
-    for key, spec in study.sweep.items():
-        if key.startswith(("rules.", "lander.")) and isinstance(spec, list):
-            named += [v for v in spec if isinstance(v, str)]
-    paths |= {Path(v) for v in named if isinstance(v, str) and v.endswith(".toml")}
-    shipped = (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR)
-    out = {}
-    for p in sorted(paths, key=str):
-        # shipped files by their place in the package (two camera.toml exist), others as given
-        key = f"{p.parent.parent.name}/{p.parent.name}/{p.name}" if p.parent in shipped else str(p)
-        out[key] = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
-    return out
 
 
 def parse_study(data: dict) -> StudyConfig:

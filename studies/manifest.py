@@ -74,7 +74,8 @@ finished when its `record.json` exists.
   - `camera_hazard.exr`, `lidar_hazard.exr`, `radar_hazard.exr`: T-hazard maps.
     Channel `T` (0..255, 255 = safe), `unknown` (1 = UNKNOWN), inputs such as
     `slope_deg`, `roughness_m`, `intensity_std`; the grid in the header.
-  - `fused.exr`: F-hazard `H` (0..255), certainty `B` (0..1), `unknown`.
+  - `fused.exr`: F-hazard `H` (0..255), certainty `B` (0..1), `unknown`, and each
+    sensor's certainty factor `B.camera`, `B.lidar`, `B.radar` (0 where it saw nothing).
   - `truth.exr`: ground truth on the fused grid, for the lander centred on each cell:
     `T` (graded truth hazard), `safe` (1 = truly safe for the lander), with the
     study's `truth = "contact"` (default) `tilt_deg` (tilt of the plane the footpads

@@ -59,3 +59,28 @@ def git_commit() -> str | None:
 def provenance(variant: str | None = None) -> dict:
     """Versions, git commit and Mitsuba variant, for output headers and records."""
     return {"versions": package_versions(), "git_commit": git_commit(), "variant": variant}
+
+
+def input_file_digests(study) -> dict[str, str]:
+    """SHA-256 of the shipped rule bases, certainty rules and lander presets, and of every
+    ``.toml`` path the config or its sweep names (``rules.*``, ``lander.preset``).
+
+    ``study`` is a :class:`landsight.studies.config.StudyConfig` (not imported here: the
+    config imports this module for its hash)."""
+    from landsight.fusion.certainty import RULES_DIR as CERTAINTY_DIR
+    from landsight.hazard.lander import LANDERS_DIR
+    from landsight.hazard.rulebases import RULES_DIR
+
+    paths = {p for d in (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR) for p in d.glob("*.toml")}
+    named = [study.rules.lidar, study.rules.radar, study.rules.camera, study.lander.preset]
+    for key, spec in study.sweep.items():
+        if key.startswith(("rules.", "lander.")) and isinstance(spec, list):
+            named += [v for v in spec if isinstance(v, str)]
+    paths |= {Path(v) for v in named if isinstance(v, str) and v.endswith(".toml")}
+    shipped = (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR)
+    out = {}
+    for p in sorted(paths, key=str):
+        # shipped files by their place in the package (two camera.toml exist), others as given
+        key = f"{p.parent.parent.name}/{p.parent.name}/{p.name}" if p.parent in shipped else str(p)
+        out[key] = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "missing"
+    return out

@@ -8,16 +8,23 @@ writes
   table of the study parameters and provenance, a caption per figure
   (:mod:`landsight.studies.report_html`).
 
-Which figures appear depends on the sweep (the ``param.*`` columns of the manifest;
-roles: :func:`landsight.studies.results.sweep_roles`):
+Which figures appear depends on the sweep (the swept keys of the records' overrides;
+roles: :func:`landsight.studies.results.sweep_roles`). No figure pools over a swept
+parameter silently: the ones not on its axes draw series or small multiples
+(:mod:`landsight.studies.figures.facets`); only replicates and constants are pooled,
+and every plotted rate has its 95 % interval and ``n``.
 
 * error against ground truth per sensor and fused against each swept physical
   parameter, or per group as bars for a study without one, and shadow
   misclassification against sun elevation (:mod:`landsight.studies.figures.errors`);
+* heat maps of a two-parameter sweep (:mod:`landsight.studies.figures.heatmaps`);
 * for descents, the error against altitude during the descent and the trajectories of
   the selected site (:mod:`landsight.studies.figures.descent`);
-* the share of samples whose selected site is truly safe, per sensor suite (or group),
-  and a confusion matrix per sensor (:mod:`landsight.studies.figures.sites`);
+* the paired difference of the sun-aware and paper certainty rules
+  (:mod:`landsight.studies.figures.differences`);
+* the share of samples whose selected site is truly safe, per sensor suite (or group)
+  and against each swept parameter, and a confusion matrix per sensor
+  (:mod:`landsight.studies.figures.sites`);
 * map panels of a few samples in the style of paper Figs. 3 and 11-13
   (:mod:`landsight.studies.figures.samples`);
 * a 3-D view of the terrain coloured by the F-hazard with the chosen site
@@ -35,13 +42,19 @@ from pathlib import Path
 
 from landsight.core.errors import InputError
 from landsight.studies.figures.descent import figure_descent_errors, figure_descent_tracks
+from landsight.studies.figures.differences import figure_rule_difference
 from landsight.studies.figures.errors import figure_error_bars, figure_error_curves, figure_shadow
+from landsight.studies.figures.heatmaps import figure_heatmaps
 from landsight.studies.figures.item import FigureItem
 from landsight.studies.figures.samples import choose_samples, figure_sample_panels
-from landsight.studies.figures.sites import figure_confusion, figure_site_safety
+from landsight.studies.figures.sites import (
+    figure_confusion,
+    figure_site_safety,
+    figure_site_safety_vs,
+)
 from landsight.studies.figures.terrain3d import figure_view3d
 from landsight.studies.report_html import render_html
-from landsight.studies.results import load_results, sweep_roles
+from landsight.studies.results import StudyResults, load_results, sweep_roles
 from landsight.studies.store import atomic_write_bytes
 
 REPORT_DIR = "report"
@@ -71,13 +84,26 @@ def build_report(root: str | os.PathLike, max_panels: int = 3, view3d: bool = Tr
     res = load_results(root)
     out_dir = res.root / REPORT_DIR
     out_dir.mkdir(exist_ok=True)
-    figures: list[FigureItem] = [figure_error_curves(res, x, out_dir)
-                                 for x in sweep_roles(res.params).x]
-    for optional in (figure_descent_errors, figure_descent_tracks, figure_error_bars,
-                     figure_shadow, figure_site_safety, figure_confusion):
+    page = render_html(res, report_figures(res, out_dir, max_panels, view3d))
+    return atomic_write_bytes(res.root / REPORT_FILE, page.encode("utf-8"))
+
+
+def report_figures(res: StudyResults, out_dir: Path, max_panels: int = 3, view3d: bool = True
+                   ) -> list[FigureItem]:
+    """Draw every figure of the report of ``res`` into ``out_dir`` (PNG and CSV each), in
+    page order; a figure that cannot be drawn is an item with a note saying why."""
+    xs = sweep_roles(res.params).x
+    figures: list[FigureItem] = [figure_error_curves(res, x, out_dir) for x in xs]
+    for optional in (figure_heatmaps, figure_descent_errors, figure_descent_tracks,
+                     figure_error_bars, figure_shadow, figure_rule_difference,
+                     figure_site_safety):
         item = optional(res, out_dir)
         if item is not None:
             figures.append(item)
+    figures += [figure_site_safety_vs(res, x, out_dir) for x in xs]
+    item = figure_confusion(res, out_dir)
+    if item is not None:
+        figures.append(item)
     picks = choose_samples(res, max_panels)
     for i in picks:
         try:
@@ -94,5 +120,4 @@ def build_report(root: str | os.PathLike, max_panels: int = 3, view3d: bool = Tr
             figures.append(FigureItem(f"view3d_{sid}", f"3-D view of {sid}", "",
                                       note=f"The 3-D view could not be drawn: "
                                            f"{type(exc).__name__}: {exc}"))
-    page = render_html(res, figures)
-    return atomic_write_bytes(res.root / REPORT_FILE, page.encode("utf-8"))
+    return figures

@@ -77,9 +77,9 @@ class StudyStore:
 
         The folder is deleted only when its ``study.json`` is a landsight study document
         with another config hash and every entry is one that study wrote: ``study.json``,
-        ``manifest.csv``, ``DATASET.md``, ``report.html``, ``report/`` (figures), ``paired_*.json``, our
-        temporary files, and ``samples/`` holding only the sample folders its
-        ``study.json`` lists. This study, an empty folder or a folder without
+        ``manifest.csv``, ``DATASET.md``, ``report.html``, ``report/`` (figures),
+        ``paired_*.json`` (``landsight compare``), our temporary files, and ``samples/``
+        holding only the sample folders its ``study.json`` lists. This study, an empty folder or a folder without
         ``study.json`` is left alone (False); anything else in it is refused.
 
         Raises

@@ -16,10 +16,10 @@ sensors measured (median of their ``elevation_m`` layers), or else
 Certainty rules: ``--certainty-rules paper`` (the paper's altitude rules, one set per
 sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and the local
 incidence: a layer ``incidence_deg`` of the camera map where it has one, else computed
-from ``--sun-elevation``, ``--sun-azimuth`` and the slope of the finest ``elevation_m``
-layer of a ground map, the lidar's; flat ground where no elevation is known). A sensor
-without a shipped set (a fourth sensor) names its TOML file with ``--sensor-rules
-NAME=PATH``.
+from ``--sun-elevation``, ``--sun-azimuth`` and the slopes of the ground maps'
+``elevation_m`` layers, the finest first (the lidar's, then the radar's); flat ground
+where none knows the slope). A sensor without a shipped set (a fourth sensor) names its
+TOML file with ``--sensor-rules NAME=PATH``.
 
 Output: ``OUT/fused.exr`` (channels ``H``, ``B``, ``unknown`` and each sensor's certainty
 ``B.<sensor>``; grid in the header) and ``OUT/fused.png`` (H and B side by side); the

@@ -84,8 +84,25 @@ class CurvePanel:
 
 
 def _n_text(values: set[int]) -> str:
-    """``"n=3"`` for one count, ``"n=2-3"`` for several."""
+    """``"n=3"`` for one count, ``"n=2-3"`` for several; a series without a point there
+    (n = 0) counts only when no series has one."""
+    values = {v for v in values if v > 0} or {0}
     return f"n={min(values)}" if len(values) == 1 else f"n={min(values)}-{max(values)}"
+
+
+def _x_limits(panels: Sequence[CurvePanel], xscale: str) -> tuple[float, float] | None:
+    """One x range for every panel, from every curve's x (a panel whose curves are all
+    NaN then keeps the others' axis), with a margin."""
+    xs = np.concatenate([np.asarray(c.x, float) for p in panels for c in p.curves] or [[]])
+    xs = xs[np.isfinite(xs) & ((xs > 0) if xscale == "log" else True)]
+    if not xs.size:
+        return None
+    lo, hi = float(xs.min()), float(xs.max())
+    if xscale == "log":
+        f = (hi / lo) ** 0.05 if hi > lo else 1.5
+        return lo / f, hi * f
+    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo) * 0.1, 0.5)
+    return lo - pad, hi + pad
 
 
 def _draw_n_row(ax, panel: CurvePanel) -> None:
@@ -162,6 +179,7 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
         fig = new_figure(panel_width_in * ncols, height_in * nrows + 0.3 * (nrows > 1))
         axes = panel_axes(fig, nrows, ncols, len(panels))
         handles: dict[str, object] = {}
+        xlim = _x_limits(panels, xscale)
         for ax, panel in zip(axes, panels, strict=True):
             if panel.zero_line:
                 ax.axhline(0.0, color="#888888", linewidth=0.8, zorder=0.5)
@@ -178,6 +196,8 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
             ax.set_ylim(lo, hi + 0.08 * (hi - lo))  # room above the data for the row of n
             if xscale == "log":
                 _plain_log_axis(ax.xaxis)
+            if xlim is not None:
+                ax.set_xlim(*xlim)
             if invert_x:
                 ax.invert_xaxis()
         if handles:

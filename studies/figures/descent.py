@@ -3,7 +3,7 @@ retargeting).
 
 * :func:`figure_descent_errors`: the error against altitude during the descent, rates
   and certainty factors per sensor from each sample's step table; the mean over
-  descents with the range as a band, one row of panels per group;
+  descents with its 95 % bootstrap interval as a band, one row of panels per group;
 * :func:`figure_descent_tracks`: the trajectories of the selected site over the final
   F-hazard map (paper Fig. 9 at every step).
 
@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from landsight.studies.aggregate import mean_range, order_of, ordered
-from landsight.studies.figures.curves import Curve, CurvePanel, plot_curve_panels
+from landsight.studies.aggregate import mean_ci, order_of, ordered
+from landsight.studies.figures.curves import CurvePanel, plot_curve_panels
+from landsight.studies.figures.errors import BAND_TEXT, score_curve
 from landsight.studies.figures.item import FigureItem, write_figure
 from landsight.studies.figures.maps import MapPanel
 from landsight.studies.figures.tracks import TrackPanel, plot_track_panels
@@ -63,7 +64,8 @@ def _altitude_axis(alts: Sequence[float]) -> str:
 
 def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None:
     """Missed-hazard and false-alarm rates and certainty per sensor against altitude
-    during the descents, pooled over samples (mean and range), one row per group."""
+    during the descents: the mean over descents with its bootstrap interval, one row
+    per group."""
     if not res.descents:
         return None
     split, rank, combos = _descent_groups(res)
@@ -74,7 +76,7 @@ def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None
     # there): no point, not a zero
     seen = np.isfinite(d["value"]) & ((d["metric"] != "certainty") | (d["coverage"] > 0))
     d = d[seen].assign(_g=d["sample"][seen].map(rank))
-    p = ordered(mean_range(d, ["_g", "map", "metric", "altitude_m"]),
+    p = ordered(mean_ci(d, ["_g", "map", "metric", "altitude_m"]),
                 {"_g": None, "metric": metrics, "map": series, "altitude_m": None},
                 descending=["altitude_m"])
     if p.empty:
@@ -83,32 +85,23 @@ def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None
     panels = []
     for ci, combo in enumerate(combos[:MAX_DESCENT_ROWS]):
         for metric, title, ylabel in _DESCENT_METRICS:
-            curves = []
             mine = p[(p["_g"] == ci) & (p["metric"] == metric)]
-            for s, part in mine.groupby("map", sort=False):
-                lo, hi = part["sample_min"].to_numpy(float), part["sample_max"].to_numpy(float)
-                band = bool(np.any(hi != lo))
-                # fused wide and underneath: it often equals one sensor's curve
-                fused = s == "fused"
-                curves.append(Curve(label=s, x=part["altitude_m"].to_numpy(float),
-                                    y=part["mean"].to_numpy(float), sensor=s,
-                                    lo=lo if band else None, hi=hi if band else None,
-                                    linewidth=2.8 if fused else None,
-                                    zorder=1.8 if fused else None, marker="s" if fused else "o"))
+            curves = [score_curve(s, part.rename(columns={"mean": "value"}), "altitude_m", s)
+                      for s, part in mine.groupby("map", sort=False)]
             t = title if not split else f"{title}\n{group_label(split, combo)}"
             panels.append(CurvePanel(title=t, ylabel=ylabel, curves=curves, ylim=(-0.02, 1.02)))
     key = "descent_errors_vs_altitude"
     xscale = _altitude_axis(p["altitude_m"].tolist())
     fig = plot_curve_panels(panels, xlabel="Altitude above terrain (m)", ncols=3,
                             xscale=xscale, invert_x=True,
+                            interval_label=BAND_TEXT.replace("samples", "descents"),
                             title="Error against altitude during descent")
     table = p.rename(columns={"map": "sensor"}).assign(
         n_descents=[n_descents[g] for g in p["_g"]],
         **{k: pd.Series([combos[g][j] for g in p["_g"]], dtype=object)
            for j, k in enumerate(split)})[
-        ["altitude_m", "sensor", "metric", "mean", "sample_min", "sample_max", "n_samples",
-         "n_descents", *split]]
-    png, csv = write_figure(fig, table, out_dir, key)
+        ["altitude_m", "sensor", "metric", "mean", "ci_low", "ci_high", "n", "sample_min",
+         "sample_max", "n_descents", *split]]
     n_shown = min(len(combos), MAX_DESCENT_ROWS)
     caption = (f"Each step of every descent ({len(res.descents)} descents) scores each sensor's "
                f"T-hazard map and the F-hazard map against ground truth, as the spacecraft "
@@ -118,14 +111,16 @@ def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None
                f"rate: share of truly safe cells classified not SAFE (UNKNOWN cells excluded); "
                f"right: each sensor's certainty factor (fused: mean B, eq. 7) over its known "
                f"cells, from the paper's distance rules (Table II). Lines are the mean over "
-               f"descents of the per-step rates at each altitude, shaded bands the range over "
-               f"descents; no point where a sensor saw nothing (e.g. the radar below its "
-               f"minimum range)."
+               f"descents of the per-step values at each altitude (n descents above each "
+               f"altitude), shaded bands its 95 % percentile-bootstrap interval over the "
+               f"descents (none where n = 1); no point where a sensor saw nothing (e.g. the "
+               f"radar below its minimum range)."
                + (f" One row per {', '.join(split)}" + (
                    f" ({n_shown} of {len(combos)} shown; the CSV holds all)"
                    if n_shown < len(combos) else "") + "." if split else "")
                + " The numbers are the samples' descent.csv tables.")
-    return FigureItem(key, "Error against altitude during descent", caption, png, csv)
+    return write_figure(fig, table, out_dir, key, "Error against altitude during descent",
+                        caption)
 
 
 def choose_descents(res: StudyResults, max_samples: int = 6) -> list[int]:
@@ -215,7 +210,6 @@ def figure_descent_tracks(res: StudyResults, out_dir: Path, max_samples: int = 6
             nadir_x_m=nx, nadir_y_m=ny))
     key = "descent_tracks"
     fig = plot_track_panels(panels, title="Descent trajectories: site selected at each step")
-    png, csv = write_figure(fig, rows, out_dir, key)
     caption = (f"Continuous retargeting during the descent: the landing site selected at each "
                f"step (dots coloured by the altitude of that step, joined in step order), the "
                f"initial target (blue cross) and the final site with the lander footprint ring "
@@ -227,4 +221,4 @@ def figure_descent_tracks(res: StudyResults, out_dir: Path, max_samples: int = 6
                f"last step). Shown: {len(shown)} of {len(idx)} descents"
                + (f", taken in turn from each {', '.join(split)}" if split else "")
                + "; the CSV holds every step of every descent.")
-    return FigureItem(key, "Descent trajectories", caption, png, csv)
+    return write_figure(fig, rows, out_dir, key, "Descent trajectories", caption)

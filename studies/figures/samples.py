@@ -170,7 +170,6 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
                      "radius_m": m.radius_m})
     fig = plot_map_panels(panels, ncols=4, title=_sample_title(res, i) + (
         "" if "suite" in res.params else f"; suite {suite}"))
-    png, csv = write_figure(fig, rows, out_dir, key)
     desc = rec["metrics"].get("descent")
     if site.get("found"):
         if isinstance(desc, dict):  # divert_m of a descent is from the last step's target
@@ -198,4 +197,4 @@ def figure_sample_panels(res: StudyResults, i: int, out_dir: Path) -> FigureItem
                + s_txt + (f" Missing: {', '.join(missing)}." if missing else "")
                + " The CSV lists, per panel, the source file and channel with its grid and "
                  "value range (the maps themselves are the sample's EXR files).")
-    return FigureItem(key, f"Maps of {_sample_title(res, i)}", caption, png, csv)
+    return write_figure(fig, rows, out_dir, key, f"Maps of {_sample_title(res, i)}", caption)

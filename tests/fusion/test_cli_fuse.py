@@ -43,7 +43,7 @@ def test_fuse_three_sensors_by_hand(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert sorted(summary["sensors"]) == ["camera", "lidar", "radar"]
     ch, meta = read_exr(tmp_path / "fused.exr")
-    assert set(ch) == {"H", "B", "unknown"}
+    assert set(ch) == {"H", "B", "unknown", "B.camera", "B.lidar", "B.radar"}
     assert meta["grid"]["cell_size_m"] == 4.0  # coarsest cell
     fm = read_fused_map(tmp_path / "fused.exr")
     all3 = (B_C * 255 * 42.5 + B_L * 170 * 85 + B_R * 85 * 85) / (B_C * 42.5 + B_L * 85 + B_R * 85)
@@ -51,6 +51,9 @@ def test_fuse_three_sensors_by_hand(tmp_path, capsys):
     np.testing.assert_allclose(fm.hazard.value, [[no_lidar, all3], [all3, all3]], rtol=1e-5)
     np.testing.assert_allclose(fm.certainty, [[(B_C + B_R) / 3, (B_C + B_L + B_R) / 3],
                                               [(B_C + B_L + B_R) / 3] * 2], rtol=1e-5)
+    # each sensor's certainty as B.<sensor>: the lidar's 0 where it saw nothing
+    np.testing.assert_allclose(ch["B.lidar"], [[0.0, B_L], [B_L, B_L]], rtol=1e-6)
+    np.testing.assert_allclose(dict(zip(fm.sensors, fm.betas, strict=True))["radar"], B_R)
     assert (tmp_path / "fused.png").is_file()
 
 
@@ -64,9 +67,33 @@ def test_fuse_sun_aware_low_sun_lowers_camera(tmp_path, capsys):
     np.testing.assert_allclose(fm.certainty, (0.1 + B_L + B_R) / 3, rtol=1e-5)
 
 
+@pytest.mark.parametrize("az, beta", [(270.0, 0.55), (90.0, 0.1)])
+def test_fuse_sun_aware_sees_the_lidar_slope(tmp_path, capsys, az, beta):
+    # The lidar measured a 21.8 deg slope rising east (facing west). Under a 20 deg sun in
+    # the west the camera sees it lit (incidence 48 deg: the flat-ground 0.55 of a 20 deg
+    # sun); with the sun in the east it faces away (92 deg: LOW, 0.1).
+    write_frame(tmp_path, lidar_unknown_quadrant=False)
+    fine = GeoGrid(0.0, 8.0, 1.0, 8, 8)
+    x, _ = fine.meshgrid()
+    write_hazard_map(tmp_path / "lidar.hazard.exr",
+                     HazardMap(np.full((8, 8), 170.0), np.zeros((8, 8), bool), fine, "lidar",
+                               layers={"elevation_m": 0.4 * x}))
+    out = tmp_path / "out"
+    assert main(["fuse", str(tmp_path), "--altitude", "100", "--certainty-rules", "sun-aware",
+                 "--sun-elevation", "20", "--sun-azimuth", str(az), "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["incidence_source"] == "lidar elevation"
+    assert summary["incidence_share"]["lidar elevation"] == 1.0
+    fm = read_fused_map(out / "fused.exr")
+    np.testing.assert_allclose(dict(zip(fm.sensors, fm.betas, strict=True))["camera"], beta,
+                               rtol=1e-5)
+
+
 @pytest.mark.parametrize("argv", [
     ["--altitude", "-5"],
     ["--certainty-rules", "sun-aware", "--altitude", "100"],
+    ["--certainty-rules", "sun-aware", "--sun-elevation", "20", "--sun-azimuth", "360",
+     "--altitude", "100"],
     ["--sensor-rules", "sonar", "--altitude", "100"],
 ])
 def test_fuse_bad_input_exits_2(tmp_path, capsys, argv):

@@ -158,14 +158,18 @@ def test_flat_ground_where_no_slope_is_known():
         np.testing.assert_allclose(fm.betas[0], FLAT_BETA, rtol=1e-6)
         assert fm.metadata["incidence_source"] == "flat ground"
         assert fm.metadata["incidence_share"]["flat ground"] == 1.0
-    # unknown elevation: flat ground around the hole (its 3x3 ring), the bowl elsewhere
+    # unknown elevation in one cell on the wall facing away: its 8 neighbours lose their
+    # plane fit (flat ground); the cell itself keeps its slope, from the neighbours
+    r, c = GRID.rc_of(4.24, -4.24)
     holed = z.copy()
-    holed[GRID.rc_of(4.24, -4.24)] = np.nan
+    holed[r, c] = np.nan
     fm = fuse_sensors([camera(), ground("lidar", holed)])
-    assert fm.betas[0][GRID.rc_of(4.24, -4.24)] == pytest.approx(FLAT_BETA)
-    assert fm.betas[0][GRID.rc_of(4.24, -5.5)] == pytest.approx(0.1)
+    beta = fm.betas[0]
+    assert beta[r, c] == pytest.approx(0.1)
+    assert beta[r - 1:r + 2, c - 1:c + 2].sum() == pytest.approx(0.1 + 8 * FLAT_BETA)
+    assert beta[r, c + 2] == pytest.approx(0.1)
     assert fm.metadata["incidence_share"]["flat ground"] == pytest.approx(
-        1 - (39 ** 2 - 9) / 41 ** 2)
+        1 - (39 ** 2 - 8) / 41 ** 2)
     # the paper's rules take no incidence: nothing is recorded
     plain = fuse_sensors([SensorMapInput("camera", camera().hazard, Pose(0, 0, ALT),
                                          altitude_m=ALT), ground("lidar", z)])

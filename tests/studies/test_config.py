@@ -97,7 +97,7 @@ def test_lander_file_relative_to_the_study(tmp_path):
 def test_hash_follows_the_rule_files(tmp_path):
     """A changed rule file is a different study: it never resumes into the old results."""
     from landsight.hazard.rulebases import rule_base_path
-    from landsight.studies.config import input_file_digests
+    from landsight.studies.provenance import input_file_digests
 
     mine = tmp_path / "mine.toml"
     mine.write_text(rule_base_path("table1").read_text())

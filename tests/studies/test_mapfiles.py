@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.core.exr import read_exr
+from landsight.core.exr import read_exr, write_exr
 from landsight.fusion.fuse import fuse_maps
 from landsight.hazard.elevation_map import ElevationMap
 from landsight.hazard.maps import UNKNOWN_BGR, HazardMap
@@ -61,7 +61,8 @@ def test_fused_map_channels_and_round_trip(tmp_path):
                    metadata={"altitude_m": 100.0})
     path = write_fused_map(tmp_path / "fused.exr", fm)
     ch, meta = read_exr(path)
-    assert set(ch) == {"H", "B", "unknown"}
+    # each sensor's certainty beside the fused one, named exactly B.<sensor>
+    assert set(ch) == {"H", "B", "unknown", "B.camera", "B.lidar"}
     assert meta["sensor"] == "fused" and meta["value_channel"] == "H"
     assert meta["sensors"] == ["camera", "lidar"] and meta["grid"] == GRID.to_dict()
     back = read_fused_map(path)
@@ -69,11 +70,19 @@ def test_fused_map_channels_and_round_trip(tmp_path):
     np.testing.assert_array_equal(back.certainty, fm.certainty)
     np.testing.assert_array_equal(back.unknown, fm.unknown)
     assert back.sensors == ("camera", "lidar") and back.metadata == fm.metadata
-    assert back.aligned == () and back.betas == ()
-    # a fused map reads as a hazard map too, its value channel H, its certainty a layer
+    assert back.aligned == () and len(back.betas) == 2
+    for got, want in zip(back.betas, fm.betas, strict=True):
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(ch["B.lidar"], np.where(fm.aligned[1].unknown, 0.0, 0.5))
+    # a file of an earlier version, without the B.<sensor> channels, still reads
+    old = write_exr(tmp_path / "old.exr", {k: ch[k] for k in ("H", "B", "unknown")}, meta)
+    assert read_fused_map(old).betas == ()
+    np.testing.assert_array_equal(read_fused_map(old).certainty, fm.certainty)
+    # a fused map reads as a hazard map too, its value channel H, its certainties layers
     as_hazard = read_hazard_map(path)
     np.testing.assert_array_equal(as_hazard.value, fm.hazard.value)
-    assert as_hazard.sensor == "fused" and set(as_hazard.layers) == {"B"}
+    assert as_hazard.sensor == "fused"
+    assert set(as_hazard.layers) == {"B", "B.camera", "B.lidar"}
     with pytest.raises(InputError, match="not a fused map \\(missing \\['B', 'H'\\]\\)"):
         read_fused_map(write_hazard_map(tmp_path / "h.exr", _hazard()))
 
