@@ -79,8 +79,9 @@ class StudyStore:
         with another config hash and every entry is one that study wrote: ``study.json``,
         ``manifest.csv``, ``DATASET.md``, ``report.html``, ``report/`` (figures),
         ``paired_*.json`` (``landsight compare``), our temporary files, and ``samples/``
-        holding only the sample folders its ``study.json`` lists. This study, an empty folder or a folder without
-        ``study.json`` is left alone (False); anything else in it is refused.
+        holding only the sample folders its ``study.json`` lists. This study, an empty
+        folder or a folder without ``study.json`` is left alone (False); anything else in
+        it is refused.
 
         Raises
         ------
