@@ -1,9 +1,19 @@
-"""The study-level manifest (one CSV row per finished sample) and DATASET.md."""
+"""The study-level manifest (one CSV row per sample) and DATASET.md.
+
+A row of ``manifest.csv`` holds the sample's id, status, ``seed``, ``replicate`` (0 for
+a study without replicates) and ``folder`` (relative to the study), every resolved
+parameter of its config as ``param.<dotted key>`` (the swept values as the sweep wrote
+them, lists of names as ``"camera+lidar+radar"``), and every metric of its record with
+the confusion matrices as one integer column per cell,
+``<map>.confusion.<true class>.<predicted class>``.
+"""
 
 from __future__ import annotations
 
 import io
+import os
 
+from landsight.hazard.classes import CLASS_NAMES
 from landsight.studies.store import MANIFEST_FILE, StudyStore, atomic_write_bytes
 
 
@@ -21,19 +31,63 @@ def flatten(d: dict, prefix: str = "") -> dict:
     return out
 
 
+def confusion_columns(metrics: dict) -> dict[str, int]:
+    """The confusion matrices of a record's metrics (``metrics[map]["confusion"]``, rows
+    true class, columns predicted) as ``{"<map>.confusion.<true>.<pred>": count}``."""
+    out = {}
+    for name, m in metrics.items():
+        c = m.get("confusion") if isinstance(m, dict) else None
+        if not isinstance(c, list):
+            continue
+        for t, row in enumerate(c):
+            for q, n in enumerate(row):
+                out[f"{name}.confusion.{CLASS_NAMES[t]}.{CLASS_NAMES[q]}"] = int(n)
+    return out
+
+
+def _metric_columns(metrics: dict) -> dict:
+    """A record's metrics flattened, the confusion matrices as integer columns."""
+    plain = {k: ({kk: vv for kk, vv in v.items() if kk != "confusion"}
+                 if isinstance(v, dict) else v) for k, v in metrics.items()}
+    return {**flatten(plain), **confusion_columns(metrics)}
+
+
+def _params(overrides: dict, config: dict) -> dict:
+    """``param.*``: the swept values first (as written), then every other resolved leaf
+    of the config (its sweep left out)."""
+    row = flatten(overrides, "param.")
+    for k, v in flatten({k: v for k, v in config.items() if k != "sweep"}, "param.").items():
+        row.setdefault(k, v)
+    return row
+
+
 def manifest_rows(store: StudyStore) -> list[dict]:
+    """One dict per finished sample, then one per failed sample (columns: module
+    docstring)."""
     rows = []
     for rec in store.records():
-        row = {"sample_id": rec["sample_id"], "index": rec["index"], "status": "done",
+        sid = rec["sample_id"]
+        overrides = rec.get("overrides", {})
+        row = {"sample_id": sid, "index": rec["index"], "status": "done",
+               "seed": rec.get("seed"),
+               "replicate": int(rec.get("replicate", overrides.get("replicate", 0))),
+               "folder": rec.get("folder") or _folder(store, sid),
                "seconds": rec.get("seconds"), "variant": rec.get("variant")}
-        row.update(flatten(rec.get("overrides", {}), "param."))
-        row.update(flatten(rec.get("metrics", {}), ""))
+        row.update(_params(overrides, rec.get("config", {})))
+        row.update(_metric_columns(rec.get("metrics", {})))
         rows.append(row)
     for fail in store.failures():
-        row = {"sample_id": fail["sample_id"], "status": "failed", "error": fail["error"]}
-        row.update(flatten(fail.get("overrides", {}), "param."))
+        overrides = fail.get("overrides", {})
+        row = {"sample_id": fail["sample_id"], "status": "failed", "seed": fail.get("seed"),
+               "replicate": int(fail.get("replicate", overrides.get("replicate", 0))),
+               "folder": _folder(store, fail["sample_id"]), "error": fail["error"]}
+        row.update(flatten(overrides, "param."))
         rows.append(row)
     return rows
+
+
+def _folder(store: StudyStore, sample_id: str) -> str:
+    return os.path.relpath(store.sample_dir(sample_id), store.root)
 
 
 def write_manifest(store: StudyStore):
@@ -57,10 +111,14 @@ finished when its `record.json` exists.
 - `study.json`: the study config, its hash (`config_hash`), the expanded sample
   list and provenance (package versions, git commit).
 - `manifest.csv`: one row per sample: `sample_id`, `status` (done / failed),
-  `param.*` (the swept parameters), metrics, timing, Mitsuba variant.
+  `seed`, `replicate` (0-based; 0 without `[sweep] replicates`), `folder` (the
+  sample's folder, relative to the study), `param.*` (every resolved parameter of the
+  sample's config, the swept ones first; lists of names as `camera+lidar+radar`),
+  metrics (confusion matrices as integer columns `<map>.confusion.<true>.<predicted>`,
+  classes UNSAFE, VERY-RISKY, RISKY, SAFE), timing, Mitsuba variant.
   `pandas.read_csv("manifest.csv")`.
 - `samples/<sample_id>/`:
-  - `record.json`: resolved config, overrides, seed, metrics, provenance.
+  - `record.json`: resolved config, overrides, seed, replicate, metrics, provenance.
   - `failed.json`: the error and traceback, when the sample raised.
   - `camera.exr`: camera frame. Channels `R`, `G`, `B` (linear radiance,
     W m^-2 sr^-1), `DN` (sensor counts), `range` (m, Euclidean from the camera

@@ -17,6 +17,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+from landsight.core.errors import InputError
 from landsight.studies.figures.item import FigureItem
 from landsight.studies.manifest import flatten
 from landsight.studies.results import StudyResults, sweep_roles, to_float
@@ -72,7 +73,10 @@ def _sample_table(res: StudyResults) -> str:
 def _figure_html(item: FigureItem, root: Path) -> str:
     files = [p for p in (item.png, item.csv) if p is not None]
     rel = " · ".join(_esc(os.path.relpath(p, root)) for p in files)
-    parts = [f'<figure id="{_esc(item.key)}"><h3>{_esc(item.title)}</h3>']
+    # the series drawn per axes, for figures drawn by matplotlib
+    series = (f' data-series="{",".join(map(str, item.series_per_axis))}" '
+              f'data-max-series="{item.max_series}"' if item.series_per_axis else "")
+    parts = [f'<figure id="{_esc(item.key)}"{series}><h3>{_esc(item.title)}</h3>']
     if item.png is not None:
         data = base64.b64encode(Path(item.png).read_bytes()).decode("ascii")
         parts.append(f'<img alt="{_esc(item.title)}" src="data:image/png;base64,{data}">')
@@ -102,6 +106,74 @@ def truth_description(config: dict) -> str:
     return f"{model}: {kind}; lander {lander}{note}"
 
 
+def _distinct(res: StudyResults, get) -> list:
+    """The distinct values of ``get(config)`` over the records' resolved configs, in
+    record order."""
+    out = []
+    for r in res.records:
+        v = get(r.get("config") or res.study.get("config", {}))
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def _rule_file(folder, name: str) -> str:
+    """``name (path, sha256 ...)`` of a rule file as it is on disk now."""
+    try:
+        rf = folder.load(name)
+    except InputError as exc:
+        return f"{name} (not readable here: {exc.message})"
+    shipped = rf.path.parent == folder.path.resolve()
+    where = (f"{rf.path.parent.parent.name}/{rf.path.parent.name}/{rf.path.name}" if shipped
+             else str(rf.path))
+    return f"{name} ({where}, sha256 {rf.digest[:16]})"
+
+
+def _digests_verified(study: dict) -> str:
+    """Whether the rule files on disk are those that scored the study: its config hash
+    covers their digests (:func:`landsight.studies.provenance.input_file_digests`)."""
+    from landsight.studies.config import parse_study
+
+    try:
+        same = parse_study(study.get("config", {})).hash() == study.get("config_hash")
+    except InputError as exc:
+        return f"cannot be checked ({exc.message})"
+    if same:
+        return ("verified: the files above reproduce the study's config hash, which "
+                "covers the digest of every rule, certainty and lander file")
+    return ("NOT verified: the study's config hash differs from the one these files give "
+            "now; a rule, certainty or lander file changed since the study ran, so the "
+            "digests above may not be those that scored it")
+
+
+def scoring_rows(res: StudyResults) -> list[tuple[str, str]]:
+    """What scored the study: truth model, lander, terrain rule bases, certainty rules
+    and fusion form as resolved in the records (every value a sweep gave them), the
+    rule files with the SHA-256 of their bytes, and whether those are verified."""
+    from landsight.fusion.certainty import CERTAINTY_RULES, rule_set_name
+    from landsight.hazard.lander import LANDER_PRESETS
+    from landsight.hazard.rulebases import TERRAIN_RULES
+
+    rules = _distinct(res, lambda c: c.get("rules", {}))
+    suites = _distinct(res, lambda c: tuple(c.get("suite", ())))
+    sensors = [s for s in ("lidar", "radar", "camera") if any(s in su for su in suites)]
+    terrain = [f"{s}: " + "; ".join(dict.fromkeys(_rule_file(TERRAIN_RULES, r[s])
+                                                  for r in rules if s in r))
+               for s in sensors]
+    families = list(dict.fromkeys(r.get("certainty", "paper") for r in rules))
+    certainty = [f"{fam}: " + "; ".join(_rule_file(CERTAINTY_RULES, rule_set_name(s, fam))
+                                        for s in sensors) for fam in families]
+    presets = [p for p in _distinct(res, lambda c: (c.get("lander") or {}).get("preset"))
+               if isinstance(p, str)]
+    return [("ground truth", truth_description(res.study.get("config", {}))),
+            ("lander preset file", "; ".join(_rule_file(LANDER_PRESETS, p) for p in presets)
+             or "none (the lander is given in the config)"),
+            ("terrain rule bases (calibrated files)", " | ".join(terrain)),
+            ("certainty rules", " | ".join(certainty)),
+            ("fusion form", ", ".join(dict.fromkeys(str(r.get("fusion_form")) for r in rules))),
+            ("rule-file digests", _digests_verified(res.study))]
+
+
 def render_html(res: StudyResults, figures: Sequence[FigureItem]) -> str:
     """The report page (self-contained: inline CSS, images as data URIs, no script)."""
     st = res.study
@@ -112,7 +184,6 @@ def render_html(res: StudyResults, figures: Sequence[FigureItem]) -> str:
     roles = sweep_roles(res.params)
     sweep = st.get("config", {}).get("sweep", {}) or {}
     prov = [("study", st.get("name", "")),
-            ("ground truth", truth_description(st.get("config", {}))),
             ("config hash", st.get("config_hash", "")),
             ("schema version", st.get("schema_version", "")),
             ("git commit (study)", st.get("git_commit")),
@@ -147,7 +218,8 @@ def render_html(res: StudyResults, figures: Sequence[FigureItem]) -> str:
         "<p class=\"meta\">Multi-sensor terrain classification for safe landing (Howard &amp; "
         "Seraji 2004): sensor T-hazard maps, the fused F-hazard map and the selected site, "
         "scored against the ground truth of the simulated terrain.</p>"
-        "<h2>Study and provenance</h2>" + _kv_table(prov)
+        "<h2>What scored this study</h2>" + _kv_table(scoring_rows(res))
+        + "<h2>Study and provenance</h2>" + _kv_table(prov)
         + "<h3>Sweep</h3>" + (_kv_table(sweep_rows) if sweep_rows else "<p>no sweep</p>")
         + _kv_table(role_rows)
         + "<details><summary>Full study configuration</summary>" + _kv_table(base_rows)

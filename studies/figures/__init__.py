@@ -2,15 +2,20 @@
 
 Drawing, on plain arrays (each function returns a :class:`matplotlib.figure.Figure`):
 
-* :mod:`~landsight.studies.figures.style`: colours per sensor, rc settings, :func:`save_png`;
-* :mod:`~landsight.studies.figures.curves`: curves against a swept parameter;
-* :mod:`~landsight.studies.figures.counts`: shares and error-rate bars with 95 % Wilson
-  intervals, confusion matrices;
+* :mod:`~landsight.studies.figures.style`: colours per sensor, rc settings, :func:`save_png`,
+  the series drawn per axes (:func:`~landsight.studies.figures.style.count_series`);
+* :mod:`~landsight.studies.figures.curves`: curves against a swept parameter, with
+  intervals and ``n``;
+* :mod:`~landsight.studies.figures.counts`: shares with 95 % Wilson intervals, bars of
+  rates with their intervals, confusion matrices;
+* :mod:`~landsight.studies.figures.grids`: heat maps over two swept parameters;
 * :mod:`~landsight.studies.figures.maps`: map panels (paper Figs. 3 and 11-13);
 * :mod:`~landsight.studies.figures.tracks`: descent trajectories (paper Fig. 9).
 
 The report's figures, from a study read back (:mod:`landsight.studies.results`) to a PNG,
 a CSV of the numbers behind it and a caption (:class:`~.item.FigureItem`):
-:mod:`~.errors`, :mod:`~.descent`, :mod:`~.sites`, :mod:`~.samples` and
-:mod:`~.terrain3d` (the 3-D view); :mod:`~.windows` frames maps onto their known cells.
+:mod:`~.errors`, :mod:`~.heatmaps`, :mod:`~.descent`, :mod:`~.differences`,
+:mod:`~.sites`, :mod:`~.samples` and :mod:`~.terrain3d` (the 3-D view); :mod:`~.facets`
+splits a study into series and small multiples by its swept parameters, and
+:mod:`~.windows` frames maps onto their known cells.
 """

@@ -10,6 +10,7 @@ its sensor's colour (:data:`landsight.studies.figures.style.SENSOR_COLORS`).
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -41,8 +42,8 @@ class Curve:
     n : ndarray (n,) of int, optional
         What each point is over (samples, trials); the panel writes it above each x.
     point_labels : sequence of str, optional
-        A text per point drawn beside it (at the bottom of the axes where ``y`` is NaN,
-        so that an empty point says why).
+        A text per point drawn beside it (under the row of ``n`` where ``y`` is NaN, so
+        that an empty point says why).
     linestyle, marker : str
         Matplotlib line style and marker.
     linewidth, zorder : float, optional
@@ -99,9 +100,9 @@ def _x_limits(panels: Sequence[CurvePanel], xscale: str) -> tuple[float, float] 
         return None
     lo, hi = float(xs.min()), float(xs.max())
     if xscale == "log":
-        f = (hi / lo) ** 0.05 if hi > lo else 1.5
+        f = (hi / lo) ** 0.08 if hi > lo else 1.5
         return lo / f, hi * f
-    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo) * 0.1, 0.5)
+    pad = 0.08 * (hi - lo) if hi > lo else max(abs(lo) * 0.1, 0.5)
     return lo - pad, hi + pad
 
 
@@ -119,9 +120,19 @@ def _draw_n_row(ax, panel: CurvePanel) -> None:
                     fontsize=6.5, color="#444444")
 
 
-def _draw_curve(ax, c: Curve):
-    """One curve with its interval and point labels; returns its line."""
-    x = np.asarray(c.x, dtype=float)
+def _dodge(x, k: float, xlim: tuple[float, float] | None, xscale: str) -> np.ndarray:
+    """``x`` moved by ``k`` steps of 1.5 % of the x range (a factor on a log axis)."""
+    x = np.asarray(x, dtype=float)
+    if not k or xlim is None:
+        return x
+    if xscale == "log":
+        return x * (xlim[1] / xlim[0]) ** (0.015 * k)
+    return x + 0.015 * k * (xlim[1] - xlim[0])
+
+
+def _draw_curve(ax, c: Curve, x: np.ndarray):
+    """One curve at abscissae ``x`` (its own, perhaps dodged) with its interval and
+    point labels; returns its line."""
     y = np.asarray(c.y, dtype=float)
     order = np.argsort(x, kind="stable")
     color = c.color or sensor_color(c.sensor)
@@ -140,16 +151,21 @@ def _draw_curve(ax, c: Curve):
             ax.fill_between(x[order], lo, hi, color=color, alpha=0.15, linewidth=0,
                             label=c.label)
     for xv, yv, text in zip(x, y, c.point_labels or (), strict=False):
-        at = (xv, yv) if np.isfinite(yv) else (xv, 0.02)
-        ax.annotate(text, at, xycoords="data" if np.isfinite(yv) else ("data", "axes fraction"),
-                    xytext=(4, 3), textcoords="offset points", fontsize=6.5, color=color)
+        if np.isfinite(yv):
+            ax.annotate(text, (xv, yv), xytext=(4, 3), textcoords="offset points",
+                        fontsize=6.5, color=color)
+        else:  # an empty point: why, under the row of n
+            ax.annotate(text, (xv, 1.0), xycoords=("data", "axes fraction"), xytext=(0, -11),
+                        textcoords="offset points", ha="center", va="top", fontsize=6.5,
+                        color=color)
     return line
 
 
 def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | None = None,
                       panel_width_in: float = 3.6, height_in: float = 3.2,
                       ncols: int | None = None, xscale: str = "linear",
-                      invert_x: bool = False, interval_label: str | None = None) -> Figure:
+                      invert_x: bool = False, interval_label: str | None = None,
+                      row_titles: Sequence[str] | None = None) -> Figure:
     """Panels of curves against one swept parameter, in a row (or rows of ``ncols``).
 
     Parameters
@@ -169,27 +185,42 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
     invert_x : bool
         Draw x decreasing to the right (e.g. altitude during a descent).
     interval_label : str, optional
-        What the intervals are (e.g. ``"shaded: 95 % CI of the mean"``), written under
+        What the intervals are (e.g. ``"shaded: 95 % CI of the mean"``), written above
         the legend.
+    row_titles : sequence of str, optional
+        One title per row of panels (small multiples: what the row holds fixed).
     """
     nrows, ncols = grid_shape(len(panels), len(panels) if ncols is None else int(ncols))
     if xscale not in ("linear", "log"):
         raise InputError("xscale", f"must be 'linear' or 'log', got {xscale!r}")
+    if row_titles is not None and len(row_titles) != nrows:
+        raise InputError("row_titles", f"need one per row ({nrows}), got {len(row_titles)}")
     with matplotlib.rc_context(STYLE):
-        fig = new_figure(panel_width_in * ncols, height_in * nrows + 0.3 * (nrows > 1))
-        axes = panel_axes(fig, nrows, ncols, len(panels))
+        fig = new_figure(panel_width_in * ncols, height_in * nrows + 0.3 * (nrows > 1)
+                         + 0.25 * nrows * (row_titles is not None))
+        if row_titles is None:
+            axes = panel_axes(fig, nrows, ncols, len(panels))
+        else:
+            axes = _titled_rows(fig, row_titles, ncols, len(panels))
         handles: dict[str, object] = {}
         xlim = _x_limits(panels, xscale)
         for ax, panel in zip(axes, panels, strict=True):
             if panel.zero_line:
                 ax.axhline(0.0, color="#888888", linewidth=0.8, zorder=0.5)
+            bars = [c for c in panel.curves if c.interval == "bars"]
             for c in panel.curves:
-                handles.setdefault(c.label, _draw_curve(ax, c))
+                # curves with error bars side by side, so that equal points stay apart
+                k = bars.index(c) - 0.5 * (len(bars) - 1) if c in bars else 0.0
+                handles.setdefault(c.label, _draw_curve(ax, c, _dodge(c.x, k, xlim, xscale)))
             _draw_n_row(ax, panel)
-            if panel.note:
-                ax.text(0.5, 0.5, panel.note, transform=ax.transAxes, ha="center",
+            note = panel.note or ("" if any(np.isfinite(np.asarray(c.y, float)).any()
+                                            for c in panel.curves)
+                                  else "no point: nothing scored here (n = 0)")
+            if note:
+                ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center",
                         va="center", fontsize=8, color="#444444", wrap=True)
-            ax.set_title(panel.title)
+            ax.set_title("\n".join(textwrap.fill(t, int(11 * panel_width_in))
+                                   for t in panel.title.split("\n")))
             ax.set_xlabel(xlabel)
             ax.set_ylabel(panel.ylabel)
             lo, hi = panel.ylim if panel.ylim is not None else ax.get_ylim()
@@ -209,6 +240,20 @@ def plot_curve_panels(panels: Sequence[CurvePanel], xlabel: str, title: str | No
         if title:
             fig.suptitle(title, fontsize=11)
     return fig
+
+
+def _titled_rows(fig: Figure, titles: Sequence[str], ncols: int, n_panels: int) -> list:
+    """The first ``n_panels`` axes of rows of ``ncols``, each row a subfigure titled by
+    its entry of ``titles``; the axes left over are hidden."""
+    axes = []
+    for r, sub in enumerate(fig.subfigures(len(titles), 1, squeeze=False).ravel()):
+        row = sub.subplots(1, ncols, squeeze=False)[0]
+        k = min(ncols, n_panels - r * ncols)
+        for ax in row[k:]:
+            ax.set_visible(False)
+        axes += list(row[:k])
+        sub.suptitle(titles[r], fontsize=9.5, fontweight="bold")
+    return axes
 
 
 def _plain_log_axis(axis) -> None:

@@ -83,17 +83,19 @@ def figure_descent_errors(res: StudyResults, out_dir: Path) -> FigureItem | None
         return None
     n_descents = Counter(rank.values())
     panels = []
-    for ci, combo in enumerate(combos[:MAX_DESCENT_ROWS]):
+    for ci in range(min(len(combos), MAX_DESCENT_ROWS)):
         for metric, title, ylabel in _DESCENT_METRICS:
             mine = p[(p["_g"] == ci) & (p["metric"] == metric)]
             curves = [score_curve(s, part.rename(columns={"mean": "value"}), "altitude_m", s)
                       for s, part in mine.groupby("map", sort=False)]
-            t = title if not split else f"{title}\n{group_label(split, combo)}"
-            panels.append(CurvePanel(title=t, ylabel=ylabel, curves=curves, ylim=(-0.02, 1.02)))
+            panels.append(CurvePanel(title=title, ylabel=ylabel, curves=curves,
+                                     ylim=(-0.02, 1.02)))
     key = "descent_errors_vs_altitude"
     xscale = _altitude_axis(p["altitude_m"].tolist())
     fig = plot_curve_panels(panels, xlabel="Altitude above terrain (m)", ncols=3,
                             xscale=xscale, invert_x=True,
+                            row_titles=[group_label(split, c) for c in combos[:MAX_DESCENT_ROWS]]
+                            if split else None,
                             interval_label=BAND_TEXT.replace("samples", "descents"),
                             title="Error against altitude during descent")
     table = p.rename(columns={"map": "sensor"}).assign(

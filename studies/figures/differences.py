@@ -23,12 +23,13 @@ from landsight.studies.figures.curves import Curve, CurvePanel, plot_curve_panel
 from landsight.studies.figures.facets import (
     MAX_FACET_ROWS,
     facet_note,
+    row_titles,
     series_and_facets,
     split_by,
 )
 from landsight.studies.figures.item import FigureItem, write_figure
 from landsight.studies.figures.style import GROUP_COLORS, GROUP_LINESTYLES, GROUP_MARKERS
-from landsight.studies.results import StudyResults, param_label, sweep_roles
+from landsight.studies.results import StudyResults, param_label, sweep_roles, to_float
 
 RULE_KEY = "rules.certainty"
 #: The difference drawn: ``A - B``.
@@ -44,18 +45,18 @@ def paired_differences(res: StudyResults) -> pd.DataFrame:
     and fused rate: ``a_sample``, ``b_sample`` (record indices), ``metric`` and
     ``difference`` (A - B; pairs where either rate is NaN are dropped)."""
     others = [k for k in res.params if k != RULE_KEY]
-    pair = [json.dumps([*(res.params[k][i] for k in others), res.replicates[i]], default=str)
-            for i in range(len(res.records))]
-    s = res.scores[(res.scores["map"] == "fused")
-                   & res.scores["metric"].isin([m for m, _ in RATES])]
-    s = s.assign(_pair=[pair[i] for i in s["sample"]], _rule=s[RULE_KEY].astype(str))
-    wide = s.pivot_table(index=["_pair", "metric"], columns="_rule",
-                         values=["value", "sample"], aggfunc="first")
-    out = pd.DataFrame({"a_sample": wide[("sample", A)], "b_sample": wide[("sample", B)],
-                        "difference": wide[("value", A)] - wide[("value", B)]}).reset_index()
-    out = out[np.isfinite(out["difference"])]
-    return out.astype({"a_sample": np.int64, "b_sample": np.int64})[
-        ["a_sample", "b_sample", "metric", "difference"]]
+    sides: dict[tuple[str, str], dict[str, tuple[int, float]]] = {}
+    for i, rec in enumerate(res.records):
+        pair = json.dumps([*(res.params[k][i] for k in others), res.replicates[i]], default=str)
+        fused = rec["metrics"].get("fused", {})
+        for metric, _ in RATES:
+            sides.setdefault((pair, metric), {})[str(res.params[RULE_KEY][i])] = (
+                i, to_float(fused.get(metric)))
+    rows = [{"a_sample": s[A][0], "b_sample": s[B][0], "metric": metric,
+             "difference": s[A][1] - s[B][1]}
+            for (_, metric), s in sides.items() if A in s and B in s]
+    out = pd.DataFrame(rows, columns=["a_sample", "b_sample", "metric", "difference"])
+    return out[np.isfinite(out["difference"].astype(float))].reset_index(drop=True)
 
 
 def figure_rule_difference(res: StudyResults, out_dir: Path) -> FigureItem | None:
@@ -71,8 +72,9 @@ def figure_rule_difference(res: StudyResults, out_dir: Path) -> FigureItem | Non
     rest = roles.others(RULE_KEY, *([x_key] if x_key else []))
     series_keys, facet_keys = series_and_facets(res, rest) if x_key else ([], rest)
     series, facets = split_by(res, series_keys), split_by(res, facet_keys)
-    d = d.assign(_s=series.ranks[d["a_sample"]], _f=facets.ranks[d["a_sample"]],
-                 _x=[res.params[x_key][i] for i in d["a_sample"]] if x_key else 0.0)
+    a = d["a_sample"].to_numpy(np.int64)
+    d = d.assign(_s=series.ranks[a], _f=facets.ranks[a],
+                 _x=[res.params[x_key][i] for i in a] if x_key else 0.0)
     p = ordered(mean_ci(d, ["_f", "metric", "_s", "_x"], value="difference"),
                 {"_f": None, "metric": [m for m, _ in RATES], "_s": None, "_x": None})
     what = f"{A} - {B}"
@@ -110,11 +112,10 @@ def _curves(p: pd.DataFrame, series, facets, x_key: str, what: str):
                             marker=GROUP_MARKERS[s % len(GROUP_MARKERS)])
                       for s, part in p[(p["_f"] == f) & (p["metric"] == metric)]
                       .groupby("_s", sort=False)]
-            panels.append(CurvePanel(f"{title}\n{facets.label(f)}" if facets.keys else title,
-                                     f"difference ({what})", curves, ylim=None,
+            panels.append(CurvePanel(title, f"difference ({what})", curves, ylim=None,
                                      zero_line=True))
     label = param_label(x_key)
-    return plot_curve_panels(panels, xlabel=label, ncols=2,
+    return plot_curve_panels(panels, xlabel=label, ncols=2, row_titles=row_titles(facets),
                              interval_label="error bars: 95 % bootstrap CI of the mean over "
                                             "pairs; n = pairs",
                              title=f"Certainty rules, {what}, fused map, vs "

@@ -25,7 +25,13 @@ import pandas as pd
 from landsight.studies.aggregate import N_RESAMPLES, ordered, pool
 from landsight.studies.figures.counts import RateBarPanel, plot_rate_bars
 from landsight.studies.figures.curves import Curve, CurvePanel, plot_curve_panels
-from landsight.studies.figures.facets import MAX_FACET_ROWS, Split, facet_note, split_by
+from landsight.studies.figures.facets import (
+    MAX_FACET_ROWS,
+    Split,
+    facet_note,
+    row_titles,
+    split_by,
+)
 from landsight.studies.figures.item import FigureItem, write_figure
 from landsight.studies.results import StudyResults, param_label, sweep_roles
 
@@ -89,12 +95,12 @@ def figure_error_curves(res: StudyResults, x_key: str, out_dir: Path) -> FigureI
             mine = p[(p["_f"] == f) & (p["metric"] == metric)]
             curves = [score_curve(s, part, x_key, s)
                       for s, part in mine.groupby("map", sort=False)]
-            panels.append(CurvePanel(title=f"{title}\n{facets.label(f)}" if facets.keys
-                                     else title, ylabel=ylabel, curves=curves,
+            panels.append(CurvePanel(title=title, ylabel=ylabel, curves=curves,
                                      ylim=(-0.02, 1.02)))
     key = f"errors_vs_{x_key.replace('.', '_')}"
     label = param_label(x_key)
     fig = plot_curve_panels(panels, xlabel=label, ncols=3, interval_label=BAND_TEXT,
+                            row_titles=row_titles(facets),
                             title=f"Hazard-map error against ground truth vs "
                                   f"{label.split(' (')[0].lower()}")
     table = p.rename(columns={"map": "sensor"})[[x_key, *facets.keys, *SCORE_COLUMNS]]
@@ -126,22 +132,24 @@ def figure_shadow(res: StudyResults, out_dir: Path) -> FigureItem | None:
     p = pooled_scores(res, facets, [x_key, "map", "metric"],
                       {"_f": None, "map": ["camera", "fused"], "metric": metrics, x_key: None})
     p["cells"] = p["metric"].str.split("_", n=1).str[0]
-    panels = []
+    panels, without = [], []
     for f in range(min(len(facets), MAX_FACET_ROWS)):
         curves = []
         for (who, metric), part in p[p["_f"] == f].groupby(["map", "metric"], sort=False):
             cond, ls, mk = _LIGHTING[metrics.index(metric)]
             # the shadowed curve rests on few cells: say how many at each point
-            labels = ([f"{int(c)}" for c in part["count_total"]] if cond == "shadowed"
-                      else None)
+            labels = ([f"{int(c)} cells" if c else "no shadowed safe cell"
+                       for c in part["count_total"]] if cond == "shadowed" else None)
             curves.append(score_curve(f"{who}, {cond} safe cells", part, x_key, who,
                                       linestyle=ls, marker=mk, point_labels=labels,
                                       linewidth=None, zorder=None))
-        title = facets.label(f, "all samples")
-        panels.append(CurvePanel(title=title, ylabel="share called not SAFE", curves=curves,
-                                 ylim=(-0.02, 1.02), note="" if curves else
-                                 "no camera in this suite: no shadow scores"))
-    if not any(pn.curves for pn in panels):
+        if curves:
+            panels.append(CurvePanel(title=facets.label(f, "all samples"),
+                                     ylabel="share called not SAFE", curves=curves,
+                                     ylim=(-0.02, 1.02)))
+        else:  # e.g. a suite without the camera
+            without.append(facets.label(f))
+    if not panels:
         return None
     fig = plot_curve_panels(panels, xlabel=param_label(x_key), ncols=3,
                             interval_label=BAND_TEXT,
@@ -159,8 +167,10 @@ def figure_shadow(res: StudyResults, out_dir: Path) -> FigureItem | None:
                "because the shadows of rocks and crater rims fall mostly on cells the lander "
                "truth already calls unsafe (the rock and the ground within a lander footprint "
                "of it), and fewer as the sun rises and shadows shorten; where none is left "
-               "the shadowed curve has no point (0 at the bottom of the axes)."
-               + facet_note(facets, "panel"))
+               "the shadowed curve has no point (said at the top of the axes)."
+               + facet_note(facets, "panel")
+               + (f" Not drawn, without shadow scores (no camera): {'; '.join(without)}."
+                  if without else ""))
     return write_figure(fig, table, out_dir, "shadow_vs_sun_elevation",
                         "Shadow misclassification vs sun elevation", caption)
 

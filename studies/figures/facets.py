@@ -69,6 +69,13 @@ def series_and_facets(res: StudyResults, keys: Sequence[str], max_series: int = 
     return series, facets
 
 
+def row_titles(facets: Split) -> list[str] | None:
+    """The titles of the rows drawn (None for a split by no key: a single row)."""
+    if not facets.keys:
+        return None
+    return [facets.label(f) for f in range(min(len(facets), MAX_FACET_ROWS))]
+
+
 def facet_note(facets: Split, what: str = "row") -> str:
     """A caption sentence naming the facets, and how many are drawn."""
     if not facets.keys:

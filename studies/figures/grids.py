@@ -51,6 +51,14 @@ class HeatmapPanel:
     cmap: str = "viridis"
 
 
+def _dark(im, value) -> bool:
+    """Whether the cell colour of ``value`` is dark (white text reads on it)."""
+    if np.ma.is_masked(value):
+        return False
+    r, g, b, _ = im.cmap(im.norm(value))
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.45
+
+
 def plot_heatmap_panels(panels: Sequence[HeatmapPanel], x_values: Sequence[str],
                         y_values: Sequence[str], xlabel: str, ylabel: str,
                         ncols: int | None = None, title: str | None = None,
@@ -87,12 +95,10 @@ def plot_heatmap_panels(panels: Sequence[HeatmapPanel], x_values: Sequence[str],
             cmap = matplotlib.colormaps[p.cmap].with_extremes(bad=EMPTY_CELL_COLOR)
             im = ax.imshow(v, cmap=cmap, vmin=p.vmin, vmax=p.vmax, origin="lower",
                            aspect="auto", label=p.label)
-            norm = im.norm
             for r in range(shape[0]):
                 for c in range(shape[1]):
-                    dark = (not np.ma.is_masked(v[r, c])) and norm(v[r, c]) < 0.45
                     ax.text(c, r, p.text[r][c], ha="center", va="center", fontsize=6.5,
-                            color="white" if dark and p.cmap == "viridis" else "black")
+                            color="white" if _dark(im, v[r, c]) else "black")
             ax.set_xticks(range(shape[1]), list(x_values))
             ax.set_yticks(range(shape[0]), list(y_values))
             ax.set_xlabel(xlabel)

@@ -1,6 +1,6 @@
 """The report's heat maps of a two-parameter sweep (e.g. sun elevation x altitude).
 
-:func:`figure_heatmaps` draws, for the first two swept x parameters, the fused map's
+:func:`figure_heatmaps` draws, for two swept x parameters, the fused map's
 missed-hazard and false-alarm rates (mean over the samples of a cell with its 95 %
 bootstrap interval) and the share of truly safe sites (95 % Wilson interval) as tables
 of coloured cells, one row of panels per combination of the other swept parameters.
@@ -23,14 +23,16 @@ from landsight.studies.figures.item import FigureItem, write_figure
 from landsight.studies.results import StudyResults, param_label, sweep_roles
 
 #: The fused-map rates drawn: metric, panel title, what an empty cell lacks.
-_RATES = (("missed_hazard_rate", "Fused missed-hazard rate", "no truly\nunsafe cell"),
-          ("false_alarm_rate", "Fused false-alarm rate", "no truly\nsafe cell"))
+_RATES = (("missed_hazard_rate", "Fused missed-hazard rate", "n=0: no known,\ntruly unsafe cell"),
+          ("false_alarm_rate", "Fused false-alarm rate", "n=0: no known,\ntruly safe cell"))
 _SITE = "site_truly_safe"
+#: The x parameter preferred along the columns.
+SUN_KEY = "sun.elevation_deg"
 
 
-def _cell_text(value: float, lo: float, hi: float, n: int, extra: str = "") -> str:
+def _cell_text(value: float, lo: float, hi: float, count: str) -> str:
     ci = f"\n[{lo:.2f}, {hi:.2f}]" if math.isfinite(lo) and math.isfinite(hi) else ""
-    return f"{value:.2f}{ci}\n{extra}n={n}"
+    return f"{value:.2f}{ci}\n{count}"
 
 
 def _tables(res: StudyResults, xk: str, yk: str, facets) -> pd.DataFrame:
@@ -50,12 +52,14 @@ def _tables(res: StudyResults, xk: str, yk: str, facets) -> pd.DataFrame:
 
 
 def figure_heatmaps(res: StudyResults, out_dir: Path) -> FigureItem | None:
-    """Fused rates and site safety over the first two swept x parameters, as heat maps;
-    None for a study with fewer than two."""
+    """Fused rates and site safety over two swept x parameters (sun elevation along x
+    where it is swept, else the first two), as heat maps; None for a study with fewer
+    than two."""
     roles = sweep_roles(res.params)
     if len(roles.x) < 2:
         return None
-    xk, yk = roles.x[:2]
+    xk, yk = (SUN_KEY, next(k for k in roles.x if k != SUN_KEY)) if SUN_KEY in roles.x \
+        else roles.x[:2]
     facets = split_by(res, roles.others(xk, yk))
     xs, ys = sorted(set(res.params[xk])), sorted(set(res.params[yk]))
     t = _tables(res, xk, yk, facets)
@@ -71,9 +75,9 @@ def figure_heatmaps(res: StudyResults, out_dir: Path) -> FigureItem | None:
                     text[r][c] = why or "no sample"
                     continue
                 value[r, c] = row["value"]
-                extra = f"{int(row['successes'])}/" if q == _SITE else ""
-                text[r][c] = _cell_text(row["value"], row["ci_low"], row["ci_high"],
-                                        int(row["n"]), extra)
+                count = (f"{int(row['successes'])}/{int(row['n'])} safe" if q == _SITE
+                         else f"n={int(row['n'])}")
+                text[r][c] = _cell_text(row["value"], row["ci_low"], row["ci_high"], count)
             label = "share of samples" if q == _SITE else "mean rate"
             panels.append(HeatmapPanel(f"{title}\n{facets.label(f)}" if facets.keys else title,
                                        value, text, label,
@@ -81,7 +85,8 @@ def figure_heatmaps(res: StudyResults, out_dir: Path) -> FigureItem | None:
     fig = plot_heatmap_panels(panels, [f"{v:g}" for v in xs], [f"{v:g}" for v in ys],
                               param_label(xk), param_label(yk), ncols=3,
                               title=f"{param_label(xk).split(' (')[0]} x "
-                                    f"{param_label(yk).split(' (')[0].lower()}")
+                                    f"{param_label(yk).split(' (')[0].lower()}: per cell "
+                                    f"the mean [95 % CI] and n")
     table = t.assign(**{k: [facets.combos[f][j] for f in t["_f"]]
                         for j, k in enumerate(facets.keys)})[
         [xk, yk, *facets.keys, "quantity", "value", "ci_low", "ci_high", "n", "successes"]]
@@ -91,7 +96,7 @@ def figure_heatmaps(res: StudyResults, out_dir: Path) -> FigureItem | None:
                f"rates with its 95 % percentile-bootstrap interval in brackets, none where "
                f"n = 1) and the share of samples whose site is truly safe (safe/n with its "
                f"95 % Wilson interval); n = samples in the cell. Gray cells are empty: no "
-               f"sample there, or no truly unsafe (safe) cell to score the rate on."
+               f"sample there, or no known truly unsafe (safe) cell to score the rate on."
                + facet_note(facets))
     return write_figure(fig, table, out_dir, key,
                         f"{param_label(xk)} x {param_label(yk)}", caption)

@@ -27,6 +27,7 @@ from landsight.studies.figures.curves import Curve, CurvePanel, plot_curve_panel
 from landsight.studies.figures.facets import (
     MAX_FACET_ROWS,
     facet_note,
+    row_titles,
     series_and_facets,
     split_by,
 )
@@ -155,17 +156,13 @@ def figure_site_safety_vs(res: StudyResults, x_key: str, out_dir: Path) -> Figur
                     label=series.label(s, "all samples"), x=part["_x"].to_numpy(float),
                     y=part["share"].to_numpy(float), lo=part["ci_low"].to_numpy(float),
                     hi=part["ci_high"].to_numpy(float), n=part["n"].to_numpy(np.int64),
-                    point_labels=[f"{k}/{n}" for k, n in zip(part["successes"], part["n"],
-                                                               strict=True)],
                     color=GROUP_COLORS[s % len(GROUP_COLORS)], interval="bars",
                     linestyle=GROUP_LINESTYLES[s % len(GROUP_LINESTYLES)],
                     marker=GROUP_MARKERS[s % len(GROUP_MARKERS)]))
-            panels.append(CurvePanel(f"{title}\n{facets.label(f)}" if facets.keys else title,
-                                     "share of samples", curves, ylim=(-0.02, 1.02)))
+            panels.append(CurvePanel(title, "share of samples", curves, ylim=(-0.02, 1.02)))
     label = param_label(x_key)
-    fig = plot_curve_panels(panels, xlabel=label, ncols=2,
-                            interval_label="error bars: 95 % Wilson interval; "
-                                           "n = samples; labels: safe/total",
+    fig = plot_curve_panels(panels, xlabel=label, ncols=2, row_titles=row_titles(facets),
+                            interval_label="error bars: 95 % Wilson interval; n = samples",
                             title=f"Site safety vs {label.split(' (')[0].lower()}"
                                   + (" (final site of each descent)" if res.descents else ""))
     table = t.assign(**{x_key: t["_x"]},
@@ -179,7 +176,7 @@ def figure_site_safety_vs(res: StudyResults, x_key: str, out_dir: Path) -> Figur
     caption = (f"Share of samples whose selected site is truly safe for the lander (left) "
                f"and whose site meets the selection thresholds (right), per value of "
                f"{x_key}, with 95 % Wilson score intervals over the samples at each point "
-               f"(n above each x; labels: successes/samples)."
+               f"(n above each x; the CSV gives the counts)."
                + (f" One series per {', '.join(series.keys)}." if series.keys else "")
                + facet_note(facets)
                + " A sample with no site at all counts as neither.")

@@ -4,6 +4,7 @@ real headless browser (Debian's chromium over the DevTools protocol)."""
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
 import os
 import select
@@ -24,6 +25,7 @@ import pytest
 from landsight.core.exr import read_exr
 from landsight.studies.cli import main
 
+ROOT = Path(__file__).resolve().parents[2]
 #: The tiny study (tests/conftest.py) as 4 samples: two suites x two sun elevations.
 SWEEP = ('"suite" = [["camera", "lidar", "radar"], ["lidar", "radar"]]\n'
          '"sun.elevation_deg" = [15.0, 45.0]')
@@ -88,16 +90,20 @@ def _decode_png_uri(src: str) -> np.ndarray:
 
 
 def _expected_images(study_dir: Path) -> int:
-    """4 study figures + 2 map panels (one per suite) + the 3-D view where GL renders."""
+    """5 study figures + 2 map panels (one per suite) + the 3-D view where GL renders."""
     has_3d = any((study_dir / "report").glob("view3d_*.png"))
     if not has_3d:  # then the page must say why instead
         assert '<div class="note">' in (study_dir / "report.html").read_text()
-    return 6 + has_3d
+    return 7 + has_3d
 
 
 EXPECTED_TITLES = ("Errors against ground truth vs Sun elevation (deg)",
                    "Shadow misclassification vs sun elevation",
-                   "Selected site truly safe, per suite", "Confusion matrices per sensor")
+                   "Selected site truly safe, per suite", "Site safety vs Sun elevation (deg)",
+                   "Confusion matrices per sensor")
+#: Figures that draw rates or shares, each with its interval and n in the CSV.
+RATE_FIGURES = ("errors_vs_sun_elevation_deg", "shadow_vs_sun_elevation", "site_safety",
+                "site_safety_vs_sun_elevation_deg")
 
 
 def test_report_files_and_last_line(report, study_dir):
@@ -117,14 +123,20 @@ def test_report_files_and_last_line(report, study_dir):
     assert "<script" not in page and "http://" not in page and "https://" not in page
     study = json.loads((study_dir / "study.json").read_text())
     assert study["config_hash"] in page and "camera+lidar+radar" in page
-    # which truth and lander scored the study
+    # which truth, lander, rule sets and rule files scored the study, at the top
+    assert page.index("<h2>What scored this study</h2>") < page.index("<h2>Figures</h2>")
     assert "<th>ground truth</th>" in page
     assert "contact: lander contact (footpads, resting plane, belly clearance)" in page
+    digest = hashlib.sha256((ROOT / "hazard" / "rules" / "table1.toml").read_bytes()).hexdigest()
+    assert f"lidar: table1 (hazard/rules/table1.toml, sha256 {digest[:16]})" in page
+    assert "paper: " in page and "fusion/rules/camera.toml" in page
+    assert "<th>rule-file digests</th><td>verified:" in page
     rep = study_dir / "report"
-    for stem in ("errors_vs_sun_elevation_deg", "shadow_vs_sun_elevation", "site_safety",
-                 "confusion"):
+    for stem in (*RATE_FIGURES, "confusion"):
         assert (rep / f"{stem}.png").stat().st_size > 0
         assert len(pd.read_csv(rep / f"{stem}.csv")) > 0
+    for stem in RATE_FIGURES:  # every plotted rate has its interval and n
+        assert {"ci_low", "ci_high", "n"} <= set(pd.read_csv(rep / f"{stem}.csv").columns)
     # single frames with a swept x axis: no descent figures, no per-group error bars
     assert not list(rep.glob("descent_*")) and not list(rep.glob("error_rates_per_group*"))
 
@@ -150,6 +162,8 @@ def test_error_curve_numbers_match_the_maps(report, study_dir):
                  & (df["suite"] == "+".join(rec["overrides"]["suite"]))]
         missed = sel[sel["metric"] == "missed_hazard_rate"]["value"].item()
         alarm = sel[sel["metric"] == "false_alarm_rate"]["value"].item()
+        # one sample per point: n = 1 and no interval
+        assert (sel["n"] <= 1).all() and sel["ci_low"].isna().all()
         # a rate over no cells is NaN, never a number
         expected_missed = (known & ~safe & called_safe).sum() / n_unsafe if n_unsafe else None
         expected_alarm = (known & safe & ~called_safe).sum() / n_safe if n_safe else None
@@ -169,8 +183,9 @@ def test_site_safety_and_confusion_numbers(report, study_dir):
         z, n, p = 1.959963984540054, len(mine), k / len(mine)
         centre = (p + z * z / (2 * n)) / (1 + z * z / n)
         half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-        assert site.loc[suite, "wilson95_lo"] == pytest.approx(centre - half)
-        assert site.loc[suite, "wilson95_hi"] == pytest.approx(centre + half)
+        assert site.loc[suite, "ci_low"] == pytest.approx(centre - half)
+        assert site.loc[suite, "ci_high"] == pytest.approx(centre + half)
+        assert site.loc[suite, "n"] == 2
     conf = pd.read_csv(study_dir / "report" / "confusion.csv")
     lidar_total = sum(int(np.sum(r["metrics"]["lidar"]["confusion"])) for r in recs)
     assert conf[conf["map"] == "lidar"]["count"].sum() == lidar_total
@@ -179,6 +194,37 @@ def test_site_safety_and_confusion_numbers(report, study_dir):
         int(np.sum(r["metrics"]["camera"]["confusion"])) for r in cam)
     assert set(conf["map"]) == {"camera", "lidar", "radar", "fused (camera+lidar+radar)",
                                 "fused (lidar+radar)"}
+
+
+class _Figures(HTMLParser):
+    """Per ``<figure>`` of the page: its id and ``data-max-series``."""
+
+    def __init__(self):
+        super().__init__()
+        self.series: dict[str, int] = {}
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "figure" and a.get("data-series"):
+            self.series[a["id"]] = int(a["data-max-series"])
+
+
+def test_no_axis_draws_more_than_four_series(report, study_dir, tmp_path):
+    """Every drawn figure records the series of each of its axes; none has more than 4
+    (the page carries the same numbers, which the browser test reads too)."""
+    from landsight.studies.report import report_figures
+    from landsight.studies.results import load_results
+
+    items = report_figures(load_results(study_dir), tmp_path, max_panels=1, view3d=False)
+    drawn = [it for it in items if it.png is not None]
+    assert len(drawn) >= 6 and all(it.series_per_axis for it in drawn)
+    assert max(it.max_series for it in drawn) <= 4
+    # the error curves draw one series per sensor and fused: 4 (suite with the camera)
+    errors = next(it for it in drawn if it.key == "errors_vs_sun_elevation_deg")
+    assert errors.max_series == 4
+    p = _Figures()
+    p.feed(report[0].read_text())
+    assert "errors_vs_sun_elevation_deg" in p.series and max(p.series.values()) <= 4
 
 
 @pytest.mark.parametrize("case", ["missing", "not-study", "no-samples"])
@@ -331,6 +377,8 @@ def _load_in_browser(port: int, path: Path) -> tuple[list, dict, str]:
         imgs: Array.from(document.images).map(i => ({complete: i.complete,
               w: i.naturalWidth, h: i.naturalHeight, data: i.src.startsWith('data:image/png;')})),
         titles: Array.from(document.querySelectorAll('figure h3')).map(h => h.textContent),
+        series: Array.from(document.querySelectorAll('figure[data-series]')).map(
+              f => Number(f.dataset.maxSeries)),
         height: document.body.scrollHeight})""")
     info = json.loads(result["result"]["value"])
     shot = cdp.call("Page.captureScreenshot", format="png", captureBeyondViewport=False)
@@ -364,6 +412,8 @@ def test_page_in_headless_chromium(report, chromium, tmp_path):
         assert im["complete"] and im["data"] and im["w"] > 50 and im["h"] > 50, im
     for t in EXPECTED_TITLES:
         assert t in info["titles"]
+    # no axis with more than 4 series, as the page says of every figure it shows
+    assert len(info["series"]) >= 7 and max(info["series"]) <= 4
     assert info["height"] > 2400
     _decode_png_uri("data:image/png;base64," + shot)
 
@@ -379,4 +429,4 @@ def test_report_without_gl_says_why_instead_of_crashing(study_dir, tmp_path, mon
     assert '<div class="note">' in page and "could not be rendered" in page
     assert not list((d / "report").glob("view3d_*.png"))
     assert list((d / "report").glob("view3d_*.csv"))  # the numbers are still written
-    assert page.count("<img ") == 6
+    assert page.count("<img ") == 7

@@ -93,7 +93,14 @@ def test_error_against_altitude_is_the_descent_tables(descent_dir):
                     assert got["mean"] == pytest.approx(sum(vals) / len(vals))
                     assert got["sample_min"] == pytest.approx(min(vals))
                     assert got["sample_max"] == pytest.approx(max(vals))
-                    assert got["n_samples"] == len(vals)
+                    assert got["n"] == len(vals)
+                    # two descents: the bootstrap's 2.5 % and 97.5 % resampled means are
+                    # the two values; one descent: no interval
+                    if len(vals) == 2:
+                        assert (got["ci_low"], got["ci_high"]) == pytest.approx(
+                            (min(vals), max(vals)))
+                    else:
+                        assert np.isnan(got["ci_low"]) and np.isnan(got["ci_high"])
                     n_checked += 1
     assert n_checked > 30
     # the radar is below its 100 m minimum range after the first step: one point only
@@ -117,23 +124,29 @@ def test_error_bars_per_suite_pool_the_final_maps(descent_dir):
     samples = _samples(descent_dir)
     for suite in SUITES:
         counts = np.zeros(4, np.int64)
+        per_sample = []
         for rec, table, sdir in samples:
             if _suite(rec) != suite:
                 continue
             c = np.array(_exr_rates(sdir))
             counts += c
+            per_sample.append((c[0] / c[1], c[2] / c[3]))
             # the sample folder holds the final step: its maps give descent.csv's last row
             last = table.iloc[-1]
             assert last["fused.missed_hazard_rate"] == pytest.approx(c[0] / c[1])
             assert last["fused.false_alarm_rate"] == pytest.approx(c[2] / c[3])
         sel = bars[(bars["group"] == suite) & (bars["sensor"] == "fused")].set_index("metric")
-        for metric, k, n in (("missed_hazard_rate", counts[0], counts[1]),
-                             ("false_alarm_rate", counts[2], counts[3])):
+        for j, (metric, k, n) in enumerate((("missed_hazard_rate", counts[0], counts[1]),
+                                            ("false_alarm_rate", counts[2], counts[3]))):
             assert sel.loc[metric, "errors"] == k and sel.loc[metric, "cells"] == n
-            assert sel.loc[metric, "rate"] == pytest.approx(k / n)
-            lo, hi = _wilson(int(k), int(n))
-            assert sel.loc[metric, "wilson95_lo"] == pytest.approx(lo)
-            assert sel.loc[metric, "wilson95_hi"] == pytest.approx(hi)
+            assert sel.loc[metric, "pooled_rate"] == pytest.approx(k / n)
+            # the bar: the mean of the two descents' rates, its bootstrap interval their
+            # range (two values), over n = 2 samples
+            rates = [r[j] for r in per_sample]
+            assert sel.loc[metric, "value"] == pytest.approx(np.mean(rates))
+            assert (sel.loc[metric, "ci_low"], sel.loc[metric, "ci_high"]) == pytest.approx(
+                (min(rates), max(rates)))
+            assert sel.loc[metric, "n"] == 2
     # a sensor that is not in the suite has no bar; no swept x axis: no error curves
     assert bars[(bars["group"] == "lidar+radar") & (bars["sensor"] == "camera")].empty
     assert not list((descent_dir / "report").glob("errors_vs_*"))
@@ -172,7 +185,7 @@ def test_site_safety_counts_the_final_sites(descent_dir):
         k, n = sum(safe), len(mine)
         assert site.loc[suite, "n_samples"] == n == 2
         assert site.loc[suite, "n_truly_safe"] == k
-        assert (site.loc[suite, "wilson95_lo"], site.loc[suite, "wilson95_hi"]) == \
+        assert (site.loc[suite, "ci_low"], site.loc[suite, "ci_high"]) == \
             pytest.approx(_wilson(k, n))
         # the final divert is from the initial target, not the last retargeting
         diverts = [math.hypot(f["site.x_m"] - r["overrides"]["site.target_x_m"],

@@ -141,36 +141,48 @@ def test_map_panel_kinds_and_bad_kind(tmp_path):
         maps.plot_map_panels([maps.MapPanel("x", np.zeros((2, 2)), kind="nope")])
 
 
-def test_rate_bars_heights_wilson_bars_and_absent_series(tmp_path):
-    # Wilson 95 % by hand (z = 1.96): 3/10 -> (0.1078, 0.6032); 5/20 -> p = 0.25,
-    # centre (0.25 + 0.09604) / 1.19207 = 0.29028, half 1.96 * 0.10852 / 1.19207 = 0.17842
-    # -> (0.1119, 0.4687); 0/8 -> centre = half = (1.96^2 / 16) / (1 + 1.96^2 / 8) = 0.1622.
+def test_rate_bars_heights_intervals_n_and_absent_series(tmp_path):
+    nan = np.nan
     panel = counts.RateBarPanel("Missed-hazard rate", "rate",
-                                errors=np.array([[3, 0], [0, 5]]),
-                                cells=np.array([[10, 0], [8, 20]]))
+                                value=np.array([[0.3, nan], [0.0, 0.25]]),
+                                ci_low=np.array([[0.1, nan], [nan, 0.11]]),
+                                ci_high=np.array([[0.6, nan], [nan, 0.47]]),
+                                n=np.array([[10, 0], [1, 20]]))
     fig = counts.plot_rate_bars([panel], ["camera+lidar", "lidar"], ["camera", "fused"])
     ax = fig.axes[0]
     bars = sorted((round(p.get_x() + p.get_width() / 2, 6), p.get_height())
                   for p in ax.patches)
-    assert [h for _, h in bars] == pytest.approx([0.3, 0.0, 0.25])  # no bar for 0 cells
+    assert [h for _, h in bars] == pytest.approx([0.3, 0.0, 0.25])  # no bar where n = 0
     cols = [to_rgb(p.get_facecolor()) for p in sorted(ax.patches, key=lambda p: p.get_x())]
     assert cols == [to_rgb(style.SENSOR_COLORS["camera"]), to_rgb(style.SENSOR_COLORS["camera"]),
                     to_rgb(style.SENSOR_COLORS["fused"])]
     segs = sorted((float(s[:, 1].min()), float(s[:, 1].max()))
                   for c in ax.containers if isinstance(c, ErrorbarContainer)
                   for s in c.lines[2][0].get_segments())
-    assert segs[0] == pytest.approx((0.0, 0.3244), abs=1e-4)
-    assert segs[1] == pytest.approx((0.1078, 0.6032), abs=1e-4)
-    assert segs[2] == pytest.approx((0.1119, 0.4687), abs=1e-4)
+    # the bar over a single sample has no interval: two error bars for three bars
+    assert segs == [pytest.approx((0.1, 0.6)), pytest.approx((0.11, 0.47))]
+    texts = {t.get_text() for t in ax.texts}
+    assert {"30\nn=10", "0.0\nn=1", "25\nn=20"} <= texts
     # the lone bar of group 0 sits on its tick; group 1's two bars straddle theirs
     assert bars[0][0] == pytest.approx(0.0)
     assert bars[1][0] + bars[2][0] == pytest.approx(2.0)
+    assert style.count_series(fig)[0] == 2  # camera and fused
     _png(fig, tmp_path)
-    with pytest.raises(InputError, match="errors"):
-        counts.plot_rate_bars([counts.RateBarPanel("x", "y", np.array([[5]]), np.array([[4]]))],
-                              ["a"], ["fused"])
-    with pytest.raises(InputError, match="errors"):
+    with pytest.raises(InputError, match="value"):
         counts.plot_rate_bars([panel], ["a"], ["camera", "fused"])
+    with pytest.raises(InputError, match="n"):
+        counts.plot_rate_bars([counts.RateBarPanel("x", "y", *(np.array([[0.1]]),) * 3,
+                                                   n=np.array([[-1]]))], ["a"], ["fused"])
+
+
+def test_rate_bars_of_differences_span_zero():
+    panel = counts.RateBarPanel("d", "difference", value=np.array([[-0.2], [0.1]]),
+                                ci_low=np.array([[-0.3], [0.0]]),
+                                ci_high=np.array([[-0.1], [0.2]]), n=np.array([[4], [4]]))
+    ax = counts.plot_rate_bars([panel], ["a", "b"], ["fused"]).axes[0]
+    lo, hi = ax.get_ylim()
+    assert lo < -0.3 and hi > 0.2
+    assert sorted(p.get_height() for p in ax.patches) == pytest.approx([-0.2, 0.1])
 
 
 def test_curve_panels_log_inverted_axis_and_rows(tmp_path):
@@ -222,3 +234,91 @@ def test_track_panels_mark_final_site_by_truth(tmp_path):
     assert [ln for ln in b.lines if ln.get_marker() == "^"]  # the drifting nadir track
     assert not [ln for ln in a.lines if ln.get_marker() == "^"]
     _png(fig, tmp_path)
+
+
+def test_bootstrap_interval_of_the_mean():
+    from landsight.studies.metrics import bootstrap_mean_interval
+
+    assert all(np.isnan(bootstrap_mean_interval([0.3])))  # one sample: no interval
+    assert all(np.isnan(bootstrap_mean_interval([np.nan, 0.3])))
+    # two values: resampled means are a, (a+b)/2, b with chances 1/4, 1/2, 1/4, so the
+    # 2.5 % and 97.5 % quantiles are the two values themselves
+    assert bootstrap_mean_interval([0.2, 0.6]) == pytest.approx((0.2, 0.6))
+    assert bootstrap_mean_interval([0.4, 0.4, 0.4]) == pytest.approx((0.4, 0.4))
+    # many normal values: close to mean +- 1.96 sd / sqrt(n)
+    v = np.random.default_rng(5).normal(10.0, 2.0, 400)
+    lo, hi = bootstrap_mean_interval(v)
+    half = 1.959964 * v.std(ddof=1) / np.sqrt(v.size)
+    assert lo == pytest.approx(v.mean() - half, abs=0.03)
+    assert hi == pytest.approx(v.mean() + half, abs=0.03)
+    assert bootstrap_mean_interval(v) == (lo, hi)  # seeded: the same every time
+    assert bootstrap_mean_interval(v, level=0.5)[1] - bootstrap_mean_interval(v, level=0.5)[0] \
+        < hi - lo
+    with pytest.raises(InputError):
+        bootstrap_mean_interval(v, level=1.0)
+
+
+def test_count_series_counts_labelled_series_per_axes():
+    x = np.array([1.0, 2.0, 3.0])
+    many = [curves.Curve(f"s{k}", x, x * k / 10, sensor="lidar", lo=x * 0, hi=x * k / 5)
+            for k in range(5)]
+    fig = curves.plot_curve_panels([curves.CurvePanel("a", "y", many),
+                                    curves.CurvePanel("b", "y", many[:2])], xlabel="x")
+    assert style.count_series(fig) == (5, 2)  # a line and its band are one series
+    bars = [curves.Curve("p", x, x / 4, lo=x / 8, hi=x / 3, interval="bars")]
+    fig = curves.plot_curve_panels([curves.CurvePanel("c", "y", bars)], xlabel="x")
+    assert style.count_series(fig) == (1,)
+
+
+def test_curve_panels_write_n_row_notes_and_row_titles(tmp_path):
+    x = np.array([10.0, 20.0, 30.0])
+    a = curves.Curve("camera", x, np.array([0.1, np.nan, 0.3]), sensor="camera",
+                     n=np.array([2, 0, 1]))
+    b = curves.Curve("fused", x, np.array([0.2, np.nan, 0.4]), n=np.array([3, 0, 1]),
+                     point_labels=["5 cells", "0 cells", "7 cells"])
+    empty = curves.Curve("lidar", x, np.full(3, np.nan), sensor="lidar", n=np.zeros(3, int))
+    fig = curves.plot_curve_panels([curves.CurvePanel("p", "y", [a, b]),
+                                    curves.CurvePanel("q", "y", [empty])], xlabel="x",
+                                   ncols=1, row_titles=["row one", "row two"])
+    top, bottom = fig.axes[:2]
+    texts = [t.get_text() for t in top.texts]
+    assert {"n=2-3", "n=0", "n=1", "5 cells", "0 cells", "7 cells"} <= set(texts)
+    assert "no point: nothing scored here (n = 0)" in [t.get_text() for t in bottom.texts]
+    assert top.get_xlim() == bottom.get_xlim()  # an all-NaN panel keeps the others' x axis
+    assert [sf._suptitle.get_text() for sf in fig.subfigs] == ["row one", "row two"]
+    _png(fig, tmp_path)
+    with pytest.raises(InputError, match="row_titles"):
+        curves.plot_curve_panels([curves.CurvePanel("p", "y", [a])], xlabel="x",
+                                 row_titles=["a", "b"])
+
+
+def test_error_bar_curves_are_dodged_apart():
+    x = np.array([10.0, 20.0])
+    same = [curves.Curve(f"g{k}", x, np.array([0.5, 0.5]), lo=np.array([0.4, 0.4]),
+                         hi=np.array([0.6, 0.6]), interval="bars") for k in range(3)]
+    ax = curves.plot_curve_panels([curves.CurvePanel("p", "y", same)], xlabel="x").axes[0]
+    firsts = sorted(float(line.get_xdata()[0]) for line in ax.lines
+                    if line.get_label().startswith("g"))
+    assert firsts[0] < 10.0 < firsts[2] and firsts[1] == pytest.approx(10.0)
+
+
+def test_heatmap_cells_values_text_and_empty_cells(tmp_path):
+    from landsight.studies.figures import grids
+
+    value = np.array([[0.1, np.nan], [0.9, 0.5]])
+    text = [["0.10\nn=2", "no sample"], ["0.90\nn=2", "0.50\nn=1"]]
+    fig = grids.plot_heatmap_panels([grids.HeatmapPanel("missed", value, text, "rate")],
+                                    ["15", "45"], ["50", "70"], "Sun elevation (deg)",
+                                    "Altitude (m)")
+    ax = fig.axes[0]
+    arr = ax.images[0].get_array()
+    assert np.ma.getmaskarray(arr).tolist() == [[False, True], [False, False]]
+    cells = {t.get_position(): (t.get_text(), to_rgb(t.get_color())) for t in ax.texts}
+    # positions are (column, row); the first row is drawn at the bottom
+    assert cells[(1, 0)] == ("no sample", (0.0, 0.0, 0.0))
+    assert cells[(0, 0)] == ("0.10\nn=2", (1.0, 1.0, 1.0))  # dark viridis cell: white text
+    assert cells[(0, 1)] == ("0.90\nn=2", (0.0, 0.0, 0.0))  # yellow cell: black text
+    _png(fig, tmp_path)
+    with pytest.raises(InputError, match="value"):
+        grids.plot_heatmap_panels([grids.HeatmapPanel("m", value[:1], text, "r")],
+                                  ["a", "b"], ["c", "d"], "x", "y")
