@@ -27,13 +27,10 @@ import numpy as np
 from scipy import stats
 
 from landsight.core.errors import InputError
-from landsight.studies.metrics import wilson_interval
+from landsight.studies.metrics import bootstrap_mean_interval, wilson_interval
 
-#: Bootstrap resamples and interval level of every paired interval.
-BOOTSTRAP_RESAMPLES = 10_000
+#: Level of every paired interval.
 LEVEL = 0.95
-#: The bootstrap's own seed (the interval is reproducible to the last digit).
-BOOTSTRAP_SEED = 20040601
 #: Per-sample numbers compared besides site safety: fused-map rates.
 RATES = ("missed_hazard_rate", "false_alarm_rate")
 
@@ -109,18 +106,15 @@ def newcombe_paired_interval(both: int, a_only: int, b_only: int, neither: int,
     return Difference(diff, max(low, -1.0), min(high, 1.0), n)
 
 
-def bootstrap_mean(diffs: np.ndarray, resamples: int = BOOTSTRAP_RESAMPLES,
-                   seed: int = BOOTSTRAP_SEED) -> Difference:
-    """Mean of ``diffs`` (1-D, NaN dropped) with a percentile bootstrap interval at
-    :data:`LEVEL`."""
+def bootstrap_mean(diffs: np.ndarray) -> Difference:
+    """Mean of ``diffs`` (1-D, NaN dropped) with the report's percentile bootstrap
+    interval (:func:`landsight.studies.metrics.bootstrap_mean_interval`, same resamples,
+    level and seed, so a figure and ``landsight compare`` agree to the last digit)."""
     d = np.asarray(diffs, dtype=float)
     d = d[np.isfinite(d)]
     if d.size == 0:
         return Difference(math.nan, math.nan, math.nan, 0)
-    rng = np.random.default_rng(seed)
-    means = d[rng.integers(0, d.size, (resamples, d.size))].mean(axis=1)
-    tail = (1.0 - LEVEL) / 2.0
-    lo, hi = np.quantile(means, [tail, 1.0 - tail])
+    lo, hi = bootstrap_mean_interval(d, level=LEVEL)  # NaN for a single pair
     return Difference(float(d.mean()), float(lo), float(hi), int(d.size))
 
 

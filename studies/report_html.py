@@ -133,11 +133,22 @@ def _digests_verified(study: dict) -> str:
     """Whether the rule files on disk are those that scored the study: its config hash
     covers their digests (:func:`landsight.studies.provenance.input_file_digests`)."""
     from landsight.studies.config import parse_study
+    from landsight.studies.provenance import input_file_digests
 
     try:
-        same = parse_study(study.get("config", {})).hash() == study.get("config_hash")
+        config = parse_study(study.get("config", {}))
     except InputError as exc:
         return f"cannot be checked ({exc.message})"
+    recorded = study.get("input_files")
+    if isinstance(recorded, dict):  # study.json records the digests themselves
+        now = input_file_digests(config)
+        changed = sorted(k for k in set(recorded) | set(now) if recorded.get(k) != now.get(k))
+        if not changed:
+            return (f"verified: the {len(recorded)} rule, certainty and lander files on disk "
+                    "have the SHA-256 digests recorded in study.json")
+        return ("NOT verified: changed since the study ran: " + ", ".join(changed[:6])
+                + (" ..." if len(changed) > 6 else ""))
+    same = config.hash() == study.get("config_hash")
     if same:
         return ("verified: the files above reproduce the study's config hash, which "
                 "covers the digest of every rule, certainty and lander file")

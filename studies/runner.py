@@ -21,7 +21,7 @@ from pathlib import Path
 
 from landsight.core.errors import InputError
 from landsight.studies.config import StudyConfig, load_study
-from landsight.studies.provenance import provenance
+from landsight.studies.provenance import input_file_digests, provenance
 from landsight.studies.store import (
     FAILED_FILE,
     RECORD_FILE,
@@ -105,8 +105,11 @@ MIN_IN_FLIGHT = 8
 
 
 def study_document(study: StudyConfig, samples: Sweep) -> dict:
+    """``study.json``: the config, its hash, the SHA-256 of every rule, certainty and
+    lander file it reads (``input_files``, part of the hash) and the sample list."""
     return {"name": study.name, "config_hash": study.hash(), "schema_version":
             study.schema_version, "config": study.model_dump(mode="json"),
+            "input_files": input_file_digests(study),
             "samples": [{"sample_id": samples.sample_id(i), "index": i,
                          "overrides": samples.overrides(i)} for i in range(len(samples))],
             **provenance()}
