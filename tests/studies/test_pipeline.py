@@ -102,8 +102,27 @@ def test_truth_labels_on_the_fused_grid(tmp_path, variant, tiny_descent):
     _same_site_under_perturbation(study, sdir)
 
 
+#: Perturbation of every H and B in the knife-edge check.
+PERTURBATION = 1e-4
+
+
+def _near_a_boundary(site, step: float = 0.05) -> bool:
+    """Whether the site's footprint minima lie within the perturbation of an edge of the
+    rule: the hazard threshold, or a boundary between two certainty levels (levels are
+    ``round(B / step)``, so the boundaries are the odd multiples of ``step / 2``)."""
+    from landsight.hazard.classes import SITE_THRESHOLD
+
+    b = site.certainty_min / step
+    return (abs(site.hazard_min - SITE_THRESHOLD) <= 2 * PERTURBATION
+            or abs(b - round(b - 0.5) - 0.5) * step <= 2 * PERTURBATION)
+
+
 def _same_site_under_perturbation(study, sdir):
-    """No knife-edge: the study's site is found again with every H and B moved by 1e-4."""
+    """No knife-edge: the study's site is found again with every H and B moved by 1e-4,
+    unless one of its footprint minima lies within that distance of an edge of the rule
+    (a threshold or certainty-level boundary). A continuous certainty (the sun-aware rules
+    with the local incidence) can land anywhere, so such a site is possible; what must
+    not happen is a change that no boundary explains."""
     import numpy as np
 
     from landsight.fusion.site import select_site
@@ -114,13 +133,19 @@ def _same_site_under_perturbation(study, sdir):
     fm = read_fused_map(sdir / "fused.exr")
     sc, lander = study.site, study.lander.spec()
     rng = np.random.default_rng(0)
+    kw = dict(footprint_m=lander.footprint_m, min_certainty=sc.min_certainty,
+              max_divert_m=sc.max_divert_m)
+    base = select_site(fm.hazard, fm.certainty, sc.target_x_m, sc.target_y_m, **kw)
+    assert (base.x_m, base.y_m) == (rec["x_m"], rec["y_m"])  # the file reproduces the record
     for sign in (-1.0, 1.0):
-        h = np.clip(fm.hazard.value + sign * 1e-4 * rng.random(fm.hazard.value.shape), 0, 255)
-        b = np.clip(fm.certainty + sign * 1e-4 * rng.random(fm.certainty.shape), 0, 1)
+        dh = sign * PERTURBATION * rng.random(fm.hazard.value.shape)
+        db = sign * PERTURBATION * rng.random(fm.certainty.shape)
+        h = np.clip(fm.hazard.value + dh, 0, 255)
+        b = np.clip(fm.certainty + db, 0, 1)
         sel = select_site(HazardMap(h, fm.hazard.unknown, fm.hazard.grid), b, sc.target_x_m,
-                          sc.target_y_m, footprint_m=lander.footprint_m,
-                          min_certainty=sc.min_certainty, max_divert_m=sc.max_divert_m)
-        assert (sel.x_m, sel.y_m) == (rec["x_m"], rec["y_m"])
+                          sc.target_y_m, **kw)
+        if (sel.x_m, sel.y_m) != (rec["x_m"], rec["y_m"]):
+            assert _near_a_boundary(base) or _near_a_boundary(sel), (base, sel)
         assert sel.meets_threshold == rec["meets_threshold"]
 
 
@@ -189,7 +214,7 @@ def test_demo_study_sites_have_no_knife_edge(tmp_path, variant):
     root = Path(__file__).resolve().parents[2]
     study = load_study(root / "studies" / "configs" / "demo.toml")
     summary = run_study_inline(study, tmp_path / "demo", threads=2)
-    assert summary.done == 12, summary.failures
+    assert summary.done == len(expand_sweep(study)) == 24, summary.failures
     for sample in expand_sweep(study):
         _same_site_under_perturbation(sample.config, tmp_path / "demo" / "samples" /
                                       sample.sample_id)
