@@ -389,6 +389,10 @@ class StudyConfig(Strict):
     #: a step of 1e-3 over 1e12).
     max_samples: Annotated[int, Field(ge=1, le=10**9)] = 1_000_000
     sun: SunConfig = SunConfig()
+    #: What ``spacecraft.x_m, y_m`` and ``site.target_x_m, target_y_m`` are measured
+    #: from: the terrain's centre ("terrain", default: a real DEM in projected
+    #: coordinates works as is) or the world origin of the terrain's CRS ("world").
+    coordinates: Literal["terrain", "world"] = "terrain"
     spacecraft: SpacecraftConfig = SpacecraftConfig()
     sensors: SensorsConfig = SensorsConfig()
     rules: RulesConfig = RulesConfig()

@@ -16,6 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from landsight.core.rng import derived_seed
+from landsight.scenes.terrain import Terrain
+from landsight.studies.config import StudyConfig
 from landsight.studies.descent import run_descent
 from landsight.studies.provenance import canonical_json
 from landsight.studies.step import run_step
@@ -40,6 +42,20 @@ def sample_seed(study_seed: int, overrides: dict) -> int:
     return derived_seed(study_seed, "sample", canonical_json(params))
 
 
+def in_world_coordinates(config: StudyConfig, terrain: Terrain) -> StudyConfig:
+    """``config`` with the spacecraft position and the site target in world metres: with
+    ``coordinates = "terrain"`` they are offsets from the terrain's centre (0 for a
+    procedural terrain, which is centred on the world origin)."""
+    if config.coordinates == "world":
+        return config
+    cx, cy = terrain.grid.center_m
+    sc = config.spacecraft.model_copy(update={"x_m": config.spacecraft.x_m + cx,
+                                              "y_m": config.spacecraft.y_m + cy})
+    site = config.site.model_copy(update={"target_x_m": config.site.target_x_m + cx,
+                                          "target_y_m": config.site.target_y_m + cy})
+    return config.model_copy(update={"spacecraft": sc, "site": site, "coordinates": "world"})
+
+
 def run_sample(sample: Sample, sdir: Path) -> dict:
     """Run one sample into ``sdir``; returns the record's ``seed`` and ``metrics``
     (and ``descent``, one row per step, for a descent)."""
@@ -47,6 +63,7 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     sdir = Path(sdir)
     seed = sample_seed(config.seed, sample.overrides)
     world = WORLDS.get(config)
+    config = in_world_coordinates(config, world.terrain)
     if config.descent is not None:
         return {"seed": seed, "replicate": sample.replicate,
                 **run_descent(config, world, seed, sdir)}

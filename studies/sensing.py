@@ -32,6 +32,34 @@ from landsight.studies.world import World
 CELLS_PER_BEAM_SPACING = 1.0
 
 
+def elevation_cell_m(terrain_cell_m: float, altitude_m: float, fov_deg: float,
+                     beams: int) -> float:
+    """The default elevation-map cell of a lidar or radar scan: its beams' ground spacing.
+
+    Finer cells than the beams' spacing leave most cells without a point (and the hazard
+    map of such a grid empty); finer than the terrain's cells resolve nothing more.
+
+    Parameters
+    ----------
+    terrain_cell_m : float
+        The terrain's cell size, metres.
+    altitude_m : float
+        The sensor's height above the ground, metres.
+    fov_deg : float
+        The full field of view across ``beams``, degrees.
+    beams : int
+        Beams across that field of view.
+
+    Returns
+    -------
+    float
+        ``max(terrain_cell_m, CELLS_PER_BEAM_SPACING * 2 altitude tan(fov / 2) / beams)``,
+        metres (the nadir spacing on flat ground).
+    """
+    spacing_m = 2 * altitude_m * math.tan(math.radians(fov_deg) / 2) / beams
+    return max(terrain_cell_m, CELLS_PER_BEAM_SPACING * spacing_m)
+
+
 def _rules_ref(name_or_path: str) -> str | Path:
     """A shipped rule base name stays a name; anything with a suffix is a file path."""
     return Path(name_or_path) if name_or_path.endswith(".toml") else name_or_path
@@ -49,6 +77,16 @@ def _sun_context(config: StudyConfig) -> dict:
             "sun_azimuth_deg": config.sun.azimuth_deg}
 
 
+def _check_sees_terrain(name: str, config: StudyConfig, ts, sc_pose: Pose, pose: Pose,
+                        fov_x_deg: float, fov_y_deg: float) -> None:
+    """One line, before any rendering, when a sensor's footprint misses the terrain."""
+    from landsight.scenes.footprint import check_footprint_on_terrain
+
+    ground_z = sc_pose.z_m - config.spacecraft.altitude_m  # the median terrain height
+    check_footprint_on_terrain(name, pose, fov_x_deg, fov_y_deg, ground_z,
+                               ts.terrain.grid.bounds)
+
+
 def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.sensors import SensorMapInput
@@ -61,6 +99,8 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     cam = build.camera(cc)
     mount = build.mount(cc.mount)
     pose = mount.sensor_pose(sc_pose)
+    fov_y = math.degrees(2 * math.atan(cam.tan_half_fov_x * cam.height_px / cam.width_px))
+    _check_sees_terrain("camera", config, ts, sc_pose, pose, cam.fov_x_deg, fov_y)
     frame = render_frame(ts, cam, pose, sensor=build.sensor(cc),
                          settings=build.render_settings(cc, seed), noise=build.noise(cc),
                          optics=build.optics(cc, seed), exposure=build.exposure(cc))
@@ -116,14 +156,15 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
         scan_fn, cell_cfg, mount_cfg = scan_radar, rc.cell_size_m, rc.mount
         rules, beyond_noise = config.rules.radar, rc.roughness_beyond_noise
     mount = build.mount(mount_cfg)
+    _check_sees_terrain(name, config, ts, sc_pose, mount.sensor_pose(sc_pose),
+                        *model.field_of_view_deg)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says it
         scan = scan_fn(ts, sc_pose, model, seed=seed, mount=mount)
     write_scan(sdir / f"{name}.exr", scan, compression=config.output.exr_compression)
     fov_x, _ = model.field_of_view_deg
-    spacing_m = (2 * config.spacecraft.altitude_m * math.tan(math.radians(fov_x) / 2)
-                 / model.cols)
-    cell = cell_cfg or max(terrain.grid.cell_size_m, CELLS_PER_BEAM_SPACING * spacing_m)
+    cell = cell_cfg or elevation_cell_m(terrain.grid.cell_size_m, config.spacecraft.altitude_m,
+                                        fov_x, model.cols)
     if scan.coverage > 0:
         emap = elevation_from_scan(scan, cell_size_m=cell)
     else:
