@@ -11,7 +11,6 @@ seed.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -118,7 +117,7 @@ def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> C
     from landsight.renderers.lidar import LidarModel, scan_lidar
     from landsight.renderers.scene import build_scene
     from landsight.scenes.pose import Pose
-    from landsight.studies.sensing import CELLS_PER_BEAM_SPACING
+    from landsight.studies.sensing import elevation_cell_m
 
     terrain = _terrain(case)
     truth = ground_truth(terrain, lander)
@@ -128,8 +127,8 @@ def case_data(case: Case, lander: LanderSpec, window_fraction: float = 1.0) -> C
     model = LidarModel(rows=LIDAR_BEAMS, cols=LIDAR_BEAMS, fov_x_deg=LIDAR_FOV_DEG,
                        fov_y_deg=LIDAR_FOV_DEG, noise_m=case.noise_m)
     scan = scan_lidar(ts, Pose(cx, cy, ground + case.altitude_m), model, seed=case.seed)
-    spacing = 2 * case.altitude_m * math.tan(math.radians(LIDAR_FOV_DEG) / 2) / LIDAR_BEAMS
-    cell = max(terrain.grid.cell_size_m, CELLS_PER_BEAM_SPACING * spacing)
+    cell = elevation_cell_m(terrain.grid.cell_size_m, case.altitude_m, LIDAR_FOV_DEG,
+                            LIDAR_BEAMS)
     emap = elevation_from_scan(scan, cell_size_m=cell)
     f = terrain_features(emap.elevation_m, cell, window_m=window_fraction * lander.footprint_m,
                          unknown=emap.unknown)

@@ -134,6 +134,8 @@ finished when its `record.json` exists.
     `slope_deg`, `roughness_m`, `intensity_std`; the grid in the header.
   - `fused.exr`: F-hazard `H` (0..255), certainty `B` (0..1), `unknown`, and each
     sensor's certainty factor `B.camera`, `B.lidar`, `B.radar` (0 where it saw nothing).
+  - `fused.tif` (`H`, `B`, nodata = UNKNOWN), `truth.tif` (255 safe, 0 unsafe, nodata
+    127): GeoTIFF on the fused grid with the DEM's CRS (none for procedural terrain).
   - `truth.exr`: ground truth on the fused grid, for the lander centred on each cell:
     `T` (graded truth hazard), `safe` (1 = truly safe for the lander), with the
     study's `truth = "contact"` (default) `tilt_deg` (tilt of the plane the footpads

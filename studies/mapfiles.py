@@ -1,4 +1,5 @@
-"""Map products as files: hazard and fused maps in EXR and PNG, elevation maps in GeoTIFF.
+"""Map products as files: hazard and fused maps in EXR, PNG and GeoTIFF, elevation and
+truth maps in GeoTIFF.
 
 The map types are plain arrays (:class:`landsight.hazard.maps.HazardMap`,
 :class:`landsight.fusion.fuse.FusedMap`, :class:`landsight.hazard.elevation_map.ElevationMap`);
@@ -20,6 +21,11 @@ previews (``*.png``)
     :meth:`landsight.fusion.fuse.FusedMap.preview`, 8-bit.
 elevation (``elevation.tif``, ``*_elevation.tif``)
     float32 GeoTIFF, UNKNOWN cells as nodata (NaN).
+GeoTIFF maps (``hazard.tif``, ``fused.tif``, ``truth.tif``)
+    ground maps only, with the grid's transform and the terrain's CRS (none for a local
+    frame): ``hazard.tif`` float32 band 1 the hazard value (0-255), ``fused.tif`` float32
+    bands ``H`` and ``B``, both with UNKNOWN cells as nodata (NaN); ``truth.tif`` bytes,
+    255 safe / 0 unsafe / nodata :data:`TRUTH_TIF_NODATA`.
 
 Every write is atomic (:mod:`landsight.core.atomic`).
 """
@@ -33,7 +39,7 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.core.exr import DEFAULT_COMPRESSION, read_exr, write_exr
-from landsight.core.geotiff import read_geotiff
+from landsight.core.geotiff import read_geotiff, write_geotiff, write_geotiff_bands
 from landsight.core.png import write_png
 from landsight.fusion.fuse import FusedMap
 from landsight.hazard.elevation_map import ElevationMap
@@ -47,6 +53,8 @@ from landsight.scenes.pose import Pose
 FUSED_CHANNELS = ("H", "B", "unknown")
 #: Prefix of a fused map's per-sensor certainty channels: ``B.camera``, ``B.lidar``...
 SENSOR_CERTAINTY_PREFIX = "B."
+#: Nodata value of a truth GeoTIFF (neither 0 = unsafe nor 255 = safe).
+TRUTH_TIF_NODATA = 127
 
 
 # --- hazard maps ----------------------------------------------------------------------------
@@ -208,3 +216,58 @@ def read_elevation_map(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray,
     unknown = np.ma.getmaskarray(band) | ~np.isfinite(band.filled(0))
     elev = np.where(unknown, np.float32(0), band.filled(0)).astype(np.float32)
     return elev, unknown, grid
+
+
+# --- GeoTIFF maps ---------------------------------------------------------------------------
+def _ground_grid(grid: GeoGrid | ImageGrid, what: str) -> GeoGrid:
+    """The map's ground grid; an image-space map has no affine transform."""
+    if isinstance(grid, ImageGrid):
+        raise InputError(what, "is in image space (no ground transform): only ground maps "
+                               "are written as GeoTIFF")
+    return grid
+
+
+def _nan_where(band: np.ndarray, unknown: np.ndarray) -> np.ndarray:
+    return np.where(unknown, np.float32(np.nan), np.asarray(band, dtype=np.float32))
+
+
+def write_hazard_geotiff(path: str | os.PathLike, hazard: HazardMap, crs=None) -> Path:
+    """Write a ground hazard map's value (0-255) as a float32 GeoTIFF band, UNKNOWN as
+    nodata (NaN); band description the sensor; ``crs`` a WKT, PROJ string or rasterio CRS
+    (e.g. a DEM's ``metadata["crs_wkt"]``), None for a local frame.
+
+    Raises
+    ------
+    InputError
+        An image-space map (:class:`landsight.scenes.image_grid.ImageGrid`), or as
+        :func:`landsight.core.geotiff.write_geotiff`.
+    """
+    grid = _ground_grid(hazard.grid, "hazard")
+    return write_geotiff(path, _nan_where(hazard.value, hazard.unknown), grid.to_affine(),
+                         crs=crs, nodata=float("nan"), description=hazard.sensor)
+
+
+def write_fused_geotiff(path: str | os.PathLike, fused: FusedMap, crs=None) -> Path:
+    """Write a fused map as a two-band float32 GeoTIFF: band 1 ``H`` (0-255), band 2 ``B``
+    (certainty), UNKNOWN as nodata (NaN) in both; ``crs`` as in
+    :func:`write_hazard_geotiff`.
+
+    Raises
+    ------
+    InputError
+        As :func:`write_hazard_geotiff`.
+    """
+    grid = _ground_grid(fused.grid, "fused")
+    bands = np.stack([_nan_where(fused.hazard.value, fused.unknown),
+                      _nan_where(fused.certainty, fused.unknown)])
+    return write_geotiff_bands(path, bands, grid.to_affine(), crs=crs, nodata=float("nan"),
+                               descriptions=("H", "B"))
+
+
+def write_truth_geotiff(path: str | os.PathLike, safe: np.ndarray, unknown: np.ndarray,
+                        grid: GeoGrid, crs=None) -> Path:
+    """Write a binary truth as a byte GeoTIFF: 255 safe, 0 unsafe, :data:`TRUTH_TIF_NODATA`
+    where ``unknown``; ``safe`` and ``unknown`` bool arrays of ``grid.shape``, ``crs`` as
+    in :func:`write_hazard_geotiff`."""
+    return save_geotiff(path, np.where(safe, 255, 0), grid, nodata_mask=unknown, crs=crs,
+                        dtype="uint8", nodata=TRUTH_TIF_NODATA)

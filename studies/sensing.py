@@ -175,7 +175,8 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
         except InputError:
             cx, cy = sc_pose.x_m, sc_pose.y_m
         emap = elevation_from_scan(scan, grid=GeoGrid.centered(1, 1, cell, cx, cy))
-    write_elevation_map(sdir / f"{name}_elevation.tif", emap)
+    write_elevation_map(sdir / f"{name}_elevation.tif", emap,
+                        crs=terrain.metadata.get("crs_wkt") or None)
     note = "no return in the range window" if emap.unknown.all() else None
     noise = None
     if beyond_noise:

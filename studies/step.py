@@ -77,7 +77,12 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
     from landsight.fusion.site import NoSiteError, select_site, select_site_paper
     from landsight.hazard.maps import HazardMap
     from landsight.hazard.truth import TRUTH_LAYERS
-    from landsight.studies.mapfiles import write_fused_map, write_fused_png
+    from landsight.studies.mapfiles import (
+        write_fused_geotiff,
+        write_fused_map,
+        write_fused_png,
+        write_truth_geotiff,
+    )
     from landsight.studies.metrics import cell_metrics, shadow_misclassification, site_truly_safe
 
     terrain, lander, truth = world.terrain, world.lander, world.truth
@@ -95,6 +100,8 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
                          methods=fc.resample, cell_size_m=fc.cell_size_m)
     write_fused_map(out / "fused.exr", fused, compression=config.output.exr_compression)
     write_fused_png(out / "fused.png", fused)
+    crs = terrain.metadata.get("crs_wkt") or None  # None: a procedural (local) frame
+    write_fused_geotiff(out / "fused.tif", fused, crs=crs)
 
     # --- ground truth on the fused grid: from the terrain itself, for scoring only --------
     g = fused.grid
@@ -114,6 +121,7 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
                                             "truth_model": truth.model,
                                             "lander": lander.to_dict()},
               compression=config.output.exr_compression)
+    write_truth_geotiff(out / "truth.tif", true_safe, ~truth_known, g, crs=crs)
 
     # --- metrics --------------------------------------------------------------------------
     metrics: dict = {}

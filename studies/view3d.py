@@ -214,7 +214,7 @@ def render_in_subprocess(view: TerrainView, png_path: str | Path, timeout_s: flo
     reason : str
         Empty on success, else one line saying why not (the child's last error line).
     """
-    png_path = Path(png_path)
+    png_path = Path(png_path).resolve()  # the child's paths must not depend on its cwd
     npz = png_path.with_suffix(".npz")
     view.save_npz(npz)
     env = dict(os.environ)

@@ -19,12 +19,26 @@ COMMAND_MODULES = ("render", "demo", "truth", "hazard", "scan", "fuse", "select"
                    "report", "compare", "calibrate")
 
 
+def version() -> str:
+    """The installed distribution's version, else the package's own ``__version__``."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("landsight")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        import landsight
+
+        return landsight.__version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="landsight",
         description="Sensor fidelity studies for safe spacecraft landing "
                     "(Howard & Seraji 2004 multi-sensor terrain classification).",
     )
+    parser.add_argument("--version", action="version", version=f"landsight {version()}")
     parser.add_argument("--variant", default=None,
                         help="Mitsuba variant (default: LANDSIGHT_VARIANT or the fastest that "
                              "works here: cuda_ad_rgb, llvm_ad_rgb, scalar_rgb)")

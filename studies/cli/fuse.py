@@ -22,8 +22,10 @@ where none knows the slope). A sensor without a shipped set (a fourth sensor) na
 TOML file with ``--sensor-rules NAME=PATH``.
 
 Output: ``OUT/fused.exr`` (channels ``H``, ``B``, ``unknown`` and each sensor's certainty
-``B.<sensor>``; grid in the header) and ``OUT/fused.png`` (H and B side by side); the
-last line of stdout is one JSON object. Bad input exits with code 2.
+``B.<sensor>``; grid in the header), ``OUT/fused.tif`` (a float32 GeoTIFF, bands ``H``
+and ``B``, UNKNOWN as nodata NaN, with the CRS of the first input map that records one as
+``metadata["crs_wkt"]``, as ``landsight hazard`` does) and ``OUT/fused.png`` (H and B side
+by side); the last line of stdout is one JSON object. Bad input exits with code 2.
 """
 
 from __future__ import annotations
@@ -123,7 +125,12 @@ def run(args) -> int:
     from landsight.fusion.sensors import SensorMapInput
     from landsight.scenes.image_grid import ImageGrid
     from landsight.scenes.pose import Pose
-    from landsight.studies.mapfiles import read_hazard_map, write_fused_map, write_fused_png
+    from landsight.studies.mapfiles import (
+        read_hazard_map,
+        write_fused_geotiff,
+        write_fused_map,
+        write_fused_png,
+    )
 
     # the values a study also has are checked by its sections, with the same ranges
     altitude = (None if args.altitude is None else fill(
@@ -147,10 +154,12 @@ def run(args) -> int:
                                 f"{', '.join(args.dirs)}")
     sensors = []
     elevations = []
+    crs = None
     image_grounds = []
     for f in files:
         hm = read_hazard_map(f)
         meta = hm.metadata
+        crs = crs or meta.get("crs_wkt") or None
         if any(s.name == hm.sensor for s in sensors):
             raise InputError(str(f), f"a second map of sensor {hm.sensor!r}")
         alt = altitude if altitude is not None else meta.get("altitude_m")
@@ -191,10 +200,13 @@ def run(args) -> int:
     fm = fuse_sensors(sensors, form=args.form, placement=args.placement, methods=args.resample,
                       cell_size_m=cell, ground_z_m=ground)
     out.mkdir(parents=True, exist_ok=True)
+    if crs:
+        fm.metadata["crs_wkt"] = crs
     exr = write_fused_map(out / "fused.exr", fm)
+    tif = write_fused_geotiff(out / "fused.tif", fm, crs=crs)
     png = write_fused_png(out / "fused.png", fm)
     known = fm.hazard.known
-    summary = {"fused": str(exr), "png": str(png), "sensors": list(fm.sensors),
+    summary = {"fused": str(exr), "png": str(png), "tif": str(tif), "sensors": list(fm.sensors),
                "inputs": [str(f) for f in files], "grid": fm.grid.to_dict(),
                "coverage": float(known.mean()),
                "mean_certainty": float(fm.certainty[known].mean()) if known.any() else 0.0,

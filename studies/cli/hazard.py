@@ -13,7 +13,9 @@ where the image is finer, nearest cell otherwise).
 Output: ``OUT/hazard.exr`` with channels exactly ``T``, ``slope_deg``, ``roughness_m``,
 ``unknown`` (1 = UNKNOWN) and, with an image, ``T_camera`` and ``intensity_std`` (NaN
 where the camera map is UNKNOWN); the grid (origin, cell size, shape) and the run's
-parameters in the header. ``OUT/hazard.png`` is T in the paper's gray scale (255 light
+parameters in the header (and the DEM's CRS as ``metadata["crs_wkt"]``, when it has
+one). ``OUT/hazard.tif`` is T as a float32 GeoTIFF with the DEM's CRS and transform,
+UNKNOWN as nodata (NaN). ``OUT/hazard.png`` is T in the paper's gray scale (255 light
 = safe, UNKNOWN dim red), plus ``OUT/hazard_camera.png`` with an image. The last line
 of stdout is one JSON summary. Bad input exits with code 2.
 """
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +125,21 @@ _OPTION_OF = {"window_m": "--window", "window_px": "--window", "intensity": "--i
               "intensity_scale": "--image", "elevation_m": "--dem"}
 
 
+def window_warning(window_cells: int, cell_size_m: float, wanted_m: float,
+                   what: str) -> str | None:
+    """Why the plane-fit window is wider than asked, or None where it is not.
+
+    The window is an odd number of cells, at least 3: on a coarse DEM it can span more
+    than the lander footprint (or ``--window``), by more than the one cell of rounding.
+    """
+    window_m = window_cells * cell_size_m
+    if window_m <= wanted_m + cell_size_m:
+        return None
+    return (f"the plane-fit window is {window_cells} cells of {cell_size_m:g} m = "
+            f"{window_m:g} m, wider than the {wanted_m:g} m {what} (an odd number of cells, "
+            f"at least 3): slope and roughness describe a larger patch than the lander's")
+
+
 def run(args) -> int:
     try:
         return _run(args)
@@ -142,7 +160,7 @@ def _run(args) -> int:
         default_intensity_scale,
     )
     from landsight.scenes.dem import load_dem
-    from landsight.studies.mapfiles import write_hazard_png
+    from landsight.studies.mapfiles import write_hazard_geotiff, write_hazard_png
 
     lander = lander_from_args(args)
     window = (None if args.window is None else
@@ -158,12 +176,21 @@ def _run(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"'{out}' exists and is not a folder")
+    why = window_warning(lidar.metadata["window_cells"], grid.cell_size_m,
+                         window or lander.footprint_m,
+                         "lander footprint" if window is None else "--window")
+    if why:
+        print(f"landsight hazard: warning: {why}", file=sys.stderr)
     channels = {"T": lidar.value, "slope_deg": lidar.layers["slope_deg"],
                 "roughness_m": lidar.layers["roughness_m"],
                 "unknown": lidar.unknown.astype(np.float32)}
     meta = {"grid": grid.to_dict(), "sensor": "dem", "value_channel": "T",
             "metadata": dict(lidar.metadata, dem=str(args.dem))}
+    crs = terrain.metadata.get("crs_wkt") or None
+    if crs:  # travels with hazard.exr, so that `landsight fuse` georeferences fused.tif
+        meta["metadata"]["crs_wkt"] = crs
     summary = {"exr": str(out / "hazard.exr"), "png": str(out / "hazard.png"),
+               "tif": str(out / "hazard.tif"),
                "rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size_m,
                "coverage": lidar.coverage, "n_no_rule_fired": lidar.metadata["n_no_rule_fired"],
                "mean_T": float(lidar.value[lidar.known].mean()) if lidar.known.any() else None}
@@ -190,6 +217,7 @@ def _run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed command creates nothing
     write_exr(out / "hazard.exr", channels, meta)
     write_hazard_png(out / "hazard.png", lidar)
+    write_hazard_geotiff(out / "hazard.tif", lidar, crs=crs)
     if args.image is not None:
         write_hazard_png(out / "hazard_camera.png", camera_png)
     print(f"landsight hazard: {grid.rows} x {grid.cols} cells of {grid.cell_size_m:g} m, "

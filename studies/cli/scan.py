@@ -7,6 +7,8 @@ float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed.
 The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
 DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
 above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre).
+The map's cell defaults to the beams' spacing on the ground, at least the terrain's cell
+(:func:`landsight.studies.sensing.elevation_cell_m`, as in a study).
 Defaults are docs/method.md Table II where it has a value, else this project's choices (see
 :mod:`landsight.renderers.lidar`, :mod:`landsight.renderers.radar`).
 
@@ -40,14 +42,14 @@ from landsight.studies.cli.options import (
 )
 from landsight.studies.cli.sections import fill, load_terrain, option_value, terrain_section
 from landsight.studies.config import LidarConfig, RadarConfig, SpacecraftConfig, TerrainConfig
+from landsight.studies.sensing import elevation_cell_m
 
 #: Seeds of the sensor noise and jitter.
 BEAM_SEED_RANGE = Bounds(0, 2**32 - 1)
 
 SENSORS = ("lidar", "radar")
-#: Project defaults per sensor: altitude above the median terrain (m), map cell (m).
+#: Project default per sensor: altitude above the median terrain (m).
 DEFAULT_ALTITUDE_M = {"lidar": 100.0, "radar": 250.0}
-DEFAULT_MAP_CELL_M = {"lidar": 0.5, "radar": 20.0}
 #: The range modes of each sensor, its default first: the models' ``RANGE_MODES``
 #: (renderers.lidar, renderers.radar), repeated so that the CLI starts without them.
 RANGE_MODES = {"lidar": ("first", "last", "strongest", "mean"),
@@ -104,10 +106,10 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                         "--terrain-seed), >= 0 (default 0)")
     e = p.add_argument_group("elevation map")
     e.add_argument("--map-cell-size", "--cell-size", dest="map_cell_size",
-                   default=str(DEFAULT_MAP_CELL_M[sensor]), metavar="M",
-                   help="elevation map cell size, metres, > 0 "
-                        f"(default {DEFAULT_MAP_CELL_M[sensor]:g}; --cell-size is its old "
-                        "spelling)")
+                   default=None, metavar="M",
+                   help="elevation map cell size, metres, > 0 (default: the beams' spacing "
+                        "on the ground, at least the terrain's cell, as in a study; "
+                        "--cell-size is its old spelling)")
     e.add_argument("--reducer", default="mean", choices=("mean", "min", "max"),
                    help="per-cell combination of points (default mean)")
     e.add_argument("--fill-holes", action="store_true",
@@ -156,7 +158,7 @@ class ScanRequest:
     y_m: float | None
     attitude: Attitude
     seed: int
-    map_cell_m: float
+    map_cell_m: float | None  # None: the beams' ground spacing (:func:`map_cell_m`)
     reducer: str
     fill_holes: bool
     out: Path
@@ -197,10 +199,11 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
     terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene",
                               seed=args.terrain_seed if args.terrain_seed is not None
                               else args.seed)
-    cell = section.cell_size_m
     fov_x, fov_y = model.field_of_view_deg
     half = math.radians(min(max(fov_x, fov_y), 170.0) / 2)
     side_m = 2 * craft.altitude_m * math.tan(half)  # the nadir footprint's side
+    # the default cell is at least the beams' spacing: their count bounds the map
+    cell = section.cell_size_m or elevation_cell_m(0.0, craft.altitude_m, fov_x, model.cols)
     require_memory("--map-cell-size", 48 * (side_m / cell + 1) ** 2,
                    f"an elevation map of {side_m:.4g} m at {cell:g} m cells")
     out = Path(args.out)
@@ -213,9 +216,18 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
                        x_m=None if args.x is None else craft.x_m,
                        y_m=None if args.y is None else craft.y_m,
                        attitude=Attitude(craft.roll_deg, craft.pitch_deg, craft.yaw_deg),
-                       seed=seed, map_cell_m=cell, reducer=args.reducer,
+                       seed=seed, map_cell_m=section.cell_size_m, reducer=args.reducer,
                        fill_holes=bool(args.fill_holes), out=out,
                        variant=getattr(args, "variant", None), threads=threads)
+
+
+def map_cell_m(req: ScanRequest, terrain_cell_m: float) -> float:
+    """The elevation map's cell, metres: ``--map-cell-size``, else the study's rule
+    (:func:`landsight.studies.sensing.elevation_cell_m`) for this altitude and model."""
+    if req.map_cell_m is not None:
+        return req.map_cell_m
+    fov_x, _ = req.model.field_of_view_deg
+    return elevation_cell_m(terrain_cell_m, req.altitude_m, fov_x, req.model.cols)
 
 
 def _backend(req: ScanRequest) -> str:
@@ -249,9 +261,9 @@ def _run(args: argparse.Namespace) -> int:
         scan_fn = scan_lidar if req.sensor == "lidar" else scan_radar
         scan = scan_fn(ts, pose, req.model, seed=req.seed)
     x, y, z = scan.valid_points()
+    cell = map_cell_m(req, terrain.grid.cell_size_m)
     # the map covers the points; with none it covers the terrain, all UNKNOWN
-    grid = (grid_covering(x, y, req.map_cell_m) if x.size else
-            terrain.grid.with_cell_size(req.map_cell_m))
+    grid = grid_covering(x, y, cell) if x.size else terrain.grid.with_cell_size(cell)
     emap = grid_points(x, y, z, grid, reducer=req.reducer, fill_holes=req.fill_holes,
                        metadata={"sensor": req.sensor, "pose": scan.pose.to_dict()})
     req.out.mkdir(parents=True, exist_ok=True)
@@ -262,5 +274,5 @@ def _run(args: argparse.Namespace) -> int:
         print(f"landsight scan {req.sensor}: warning: {w.message}", file=sys.stderr)
     print(f"wrote {exr} ({scan.coverage:.0%} of {scan.shape[0]}x{scan.shape[1]} beams "
           f"returned) and {tif} ({emap.coverage:.0%} of {grid.rows}x{grid.cols} cells known, "
-          f"{req.map_cell_m:g} m)")
+          f"{cell:.3g} m cells)")
     return 0

@@ -13,8 +13,8 @@ Output, in ``--out`` (created):
   ``protrusion_m`` and ``unknown`` (1 = UNKNOWN; the other channels are 0 there), the
   grid, the lander and the truth model in the header (``plane-fit``: ``slope_deg`` and
   ``obstacle_m`` instead of tilt and protrusion);
-* ``truth.tif``: a byte GeoTIFF, 255 safe / 0 unsafe / nodata ``TIF_NODATA`` for
-  UNKNOWN, with the DEM's CRS and transform;
+* ``truth.tif``: a byte GeoTIFF, 255 safe / 0 unsafe / nodata 127 for UNKNOWN
+  (:func:`landsight.studies.mapfiles.write_truth_geotiff`), with the DEM's CRS and transform;
 * ``truth.png``: a preview (white safe, black unsafe, dim red UNKNOWN).
 
 The last line of stdout is one JSON summary with ``safe_fraction`` (of the known cells).
@@ -38,9 +38,6 @@ from landsight.studies.cli.options import (
     add_terrain_options,
 )
 from landsight.studies.cli.sections import lander_from_args, load_terrain, terrain_section
-
-#: Nodata value of ``truth.tif`` (neither 0 = unsafe nor 255 = safe).
-TIF_NODATA = 127
 
 
 def register(subparsers) -> None:
@@ -69,8 +66,7 @@ def _terrain(args):
 def run(args) -> int:
     from landsight.core.exr import write_exr
     from landsight.hazard.truth import TRUTH_LAYERS, ground_truth
-    from landsight.scenes.dem import save_geotiff
-    from landsight.studies.mapfiles import write_hazard_png
+    from landsight.studies.mapfiles import write_hazard_png, write_truth_geotiff
 
     lander = lander_from_args(args)
     out = Path(args.out)
@@ -97,9 +93,8 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     exr = out / "truth.exr"
     write_exr(exr, channels, header)
-    tif = save_geotiff(out / "truth.tif", np.where(safe, 255, 0), grid, nodata_mask=unknown,
-                       crs=terrain.metadata.get("crs_wkt") or None, dtype="uint8",
-                       nodata=TIF_NODATA)
+    tif = write_truth_geotiff(out / "truth.tif", safe, unknown, grid,
+                              crs=terrain.metadata.get("crs_wkt") or None)
     png = write_hazard_png(out / "truth.png", truth.binary)
     known = ~unknown
     n_known = int(known.sum())

@@ -55,6 +55,12 @@ def test_fuse_three_sensors_by_hand(tmp_path, capsys):
     np.testing.assert_allclose(ch["B.lidar"], [[0.0, B_L], [B_L, B_L]], rtol=1e-6)
     np.testing.assert_allclose(dict(zip(fm.sensors, fm.betas, strict=True))["radar"], B_R)
     assert (tmp_path / "fused.png").is_file()
+    import rasterio
+
+    with rasterio.open(tmp_path / "fused.tif") as ds:  # no input records a CRS
+        assert ds.crs is None and ds.descriptions == ("H", "B")
+        np.testing.assert_allclose(ds.read(1), fm.hazard.value, rtol=1e-6)
+        np.testing.assert_allclose(ds.read(2), fm.certainty, rtol=1e-6)
 
 
 def test_fuse_sun_aware_low_sun_lowers_camera(tmp_path, capsys):

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
+import landsight.fusion
 from landsight.core.exr import read_exr
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
@@ -101,6 +103,53 @@ def test_real_dem(real_data, tmp_path):
     ch, meta = read_exr(out / "hazard.exr")
     assert ch["T"].shape == (256, 256) and meta["grid"]["cell_size_m"] == pytest.approx(5.0)
     assert 0 < np.median(ch["slope_deg"]) < 15  # a gentle cratered plain
+
+
+def _crs_dem(tmp_path):
+    grid = GeoGrid(612_000.0, 4_012_000.0, 0.5, 40, 48)
+    x, _ = grid.meshgrid()
+    z = 10.0 + np.tan(np.radians(3.0)) * (x - grid.origin_x_m)
+    z[:4, :4] = np.nan  # UNKNOWN corner
+    return save_geotiff(tmp_path / "dem.tif", z, grid, crs="EPSG:32633"), grid
+
+
+def test_hazard_tif_keeps_the_dem_crs_and_fuse_carries_it(tmp_path, capsys):
+    import rasterio
+
+    dem, grid = _crs_dem(tmp_path)
+    with rasterio.open(dem) as ds:
+        wkt = ds.crs.to_wkt()
+    out = tmp_path / "out"
+    assert main(["hazard", "--dem", str(dem), "--out", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["tif"] == str(
+        out / "hazard.tif")
+    ch, meta = read_exr(out / "hazard.exr")
+    assert meta["metadata"]["crs_wkt"] == wkt
+    with rasterio.open(out / "hazard.tif") as ds:
+        assert ds.crs.to_wkt() == wkt and ds.transform == grid.to_affine()
+        t = ds.read(1, masked=True)
+    unknown = ch["unknown"] > 0.5
+    assert unknown[0, 0] and (np.ma.getmaskarray(t) == unknown).all()
+    np.testing.assert_array_equal(t[~unknown], ch["T"][~unknown])
+    # the CRS travels through hazard.exr to `landsight fuse`
+    lidar_rules = Path(landsight.fusion.__file__).parent / "rules" / "lidar.toml"
+    assert main(["fuse", str(out), "--altitude", "100",
+                 "--sensor-rules", f"dem={lidar_rules}"]) == 0
+    with rasterio.open(out / "fused.tif") as ds:
+        assert ds.crs.to_wkt() == wkt and ds.descriptions == ("H", "B")
+        assert ds.transform == grid.to_affine()
+
+
+def test_real_dem_keeps_its_crs(real_data, tmp_path):
+    import rasterio
+
+    dem = real_data / "mars_gale_1m" / "dem.tif"
+    if not dem.is_file():
+        pytest.skip(f"{dem} not found")
+    out = tmp_path / "gale"
+    assert main(["hazard", "--dem", str(dem), "--out", str(out)]) == 0
+    with rasterio.open(dem) as src, rasterio.open(out / "hazard.tif") as ds:
+        assert ds.crs == src.crs and ds.transform == src.transform
 
 
 def test_bad_inputs_exit_2(tmp_path, capsys):

@@ -16,8 +16,10 @@ from landsight.studies.mapfiles import (
     read_fused_map,
     read_hazard_map,
     write_elevation_map,
+    write_fused_geotiff,
     write_fused_map,
     write_fused_png,
+    write_hazard_geotiff,
     write_hazard_map,
     write_hazard_png,
 )
@@ -124,3 +126,65 @@ def test_elevation_geotiff_round_trip(tmp_path):
         assert src.crs.to_epsg() == 32633
     with pytest.raises(InputError, match="file does not exist"):
         read_elevation_map(tmp_path / "none.tif")
+
+
+#: A Mars equirectangular CRS, as a DEM's ``metadata["crs_wkt"]`` would carry it.
+MARS_EQC = ("+proj=eqc +lat_ts=0 +lat_0=0 +lon_0=180 +x_0=0 +y_0=0 +R=3396190 +units=m "
+            "+no_defs")
+
+
+def _crs_wkt():
+    from rasterio.crs import CRS
+
+    return CRS.from_user_input(MARS_EQC).to_wkt()
+
+
+def test_hazard_geotiff_round_trip_with_crs(tmp_path):
+    import rasterio
+
+    hm = _hazard()
+    wkt = _crs_wkt()
+    path = write_hazard_geotiff(tmp_path / "hazard.tif", hm, crs=wkt)
+    with rasterio.open(path) as ds:
+        assert ds.count == 1 and ds.dtypes == ("float32",)
+        assert ds.crs.to_wkt() == wkt and ds.transform == GRID.to_affine()
+        assert ds.descriptions == ("lidar",)
+        band = ds.read(1, masked=True)
+    assert (np.ma.getmaskarray(band) == hm.unknown).all()
+    np.testing.assert_array_equal(band[hm.known], hm.value[hm.known].astype(np.float32))
+
+
+def test_fused_geotiff_round_trip_with_crs(tmp_path):
+    import rasterio
+
+    fm = fuse_maps([_hazard("camera", 1), _hazard("lidar", 2)], [1.0, 0.5],
+                   names=["camera", "lidar"])
+    wkt = _crs_wkt()
+    path = write_fused_geotiff(tmp_path / "fused.tif", fm, crs=wkt)
+    with rasterio.open(path) as ds:
+        assert ds.count == 2 and ds.descriptions == ("H", "B")
+        assert ds.crs.to_wkt() == wkt and ds.transform == fm.grid.to_affine()
+        h, b = ds.read(masked=True)
+    known = fm.hazard.known
+    assert (np.ma.getmaskarray(h) == fm.unknown).all()
+    assert (np.ma.getmaskarray(b) == fm.unknown).all()
+    np.testing.assert_array_equal(h[known], fm.hazard.value[known].astype(np.float32))
+    np.testing.assert_array_equal(b[known], fm.certainty[known].astype(np.float32))
+
+
+def test_geotiff_of_a_local_frame_has_no_crs(tmp_path):
+    import rasterio
+
+    with rasterio.open(write_hazard_geotiff(tmp_path / "hazard.tif", _hazard())) as ds:
+        assert ds.crs is None
+
+
+def test_geotiff_of_an_image_space_map_is_refused(tmp_path):
+    from landsight.scenes.image_grid import ImageGrid, SensorIntrinsics
+    from landsight.scenes.pose import Pose
+
+    grid = ImageGrid(3, 4, SensorIntrinsics(40.0, 3, 4), Pose(0.0, 0.0, 100.0))
+    hm = HazardMap(np.full((3, 4), 100.0), np.zeros((3, 4), bool), grid, "camera")
+    with pytest.raises(InputError, match="image space"):
+        write_hazard_geotiff(tmp_path / "hazard.tif", hm)
+    assert not (tmp_path / "hazard.tif").exists()

@@ -249,3 +249,46 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny
     b, _ = read_exr(outs["fresh"] / "camera.exr")
     for ch in ("R", "DN", "shadow", "shadow_fraction"):
         np.testing.assert_array_equal(a[ch], b[ch])
+
+
+PROJECTED_STUDY = """schema_version = 1
+name = "projected"
+seed = 1
+suite = ["lidar"]
+[terrain]
+dem = "dem.tif"
+[spacecraft]
+altitude_m = 60.0
+[sensors.lidar]
+beams = 24
+subrays = 4
+fov_deg = 30.0
+"""
+
+
+def test_sample_on_a_dem_writes_geotiffs_with_its_crs(tmp_path, variant):
+    import numpy as np
+    import rasterio
+
+    from landsight.scenes.dem import save_geotiff
+    from landsight.scenes.grid import GeoGrid
+
+    n = 96
+    yy, xx = np.mgrid[0:n, 0:n]
+    z = (1500.0 + 0.8 * np.sin(xx / 7.0) * np.cos(yy / 9.0)).astype(np.float32)
+    save_geotiff(tmp_path / "dem.tif", z, GeoGrid.centered(n, n, 0.5, 612_345.0, 4_012_345.0),
+                 crs="EPSG:32633")
+    (tmp_path / "study.toml").write_text(PROJECTED_STUDY)
+    run_study_inline(load_study(tmp_path / "study.toml"), tmp_path / "out", threads=2)
+    with rasterio.open(tmp_path / "dem.tif") as ds:
+        wkt = ds.crs.to_wkt()
+    (sample,) = (tmp_path / "out" / "samples").iterdir()
+    for name in ("lidar_elevation.tif", "fused.tif", "truth.tif"):
+        (path,) = sample.rglob(name)
+        with rasterio.open(path) as ds:
+            assert ds.crs.to_wkt() == wkt, name
+    (fused,) = sample.rglob("fused.tif")
+    (truth,) = sample.rglob("truth.tif")
+    with rasterio.open(fused) as f, rasterio.open(truth) as t:
+        assert f.transform == t.transform and f.descriptions == ("H", "B")
+        assert set(np.unique(t.read(1))) <= {0, 127, 255}
