@@ -13,7 +13,7 @@ from typing import Any, Literal, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
-from landsight.core.errors import InputError
+from landsight.core.errors import Bounds, InputError
 
 
 def _field_info(root: type[BaseModel], loc: Sequence) -> Any:
@@ -53,11 +53,6 @@ def _choices(root: type[BaseModel], loc: Sequence) -> tuple | None:
     return None
 
 
-def _number(v: float) -> str:
-    """``16384``, ``4294967296``, ``0.5``: whole numbers in full, others as ``%g``."""
-    return str(int(v)) if float(v).is_integer() and abs(v) < 1e16 else f"{v:g}"
-
-
 def allowed_interval(root: type[BaseModel], loc: Sequence) -> str | None:
     """The interval a numeric field allows, as ``[1, 16384]`` or ``(0, 90]``, from the
     bounds its model declares; None for a field without bounds."""
@@ -66,22 +61,17 @@ def allowed_interval(root: type[BaseModel], loc: Sequence) -> str | None:
     info = _field_info(root, loc)
     if info is None:
         return None
-    lo = hi = None
-    lo_br, hi_br = "(", ")"
+    bounds = Bounds(None, None)
     for m in _constraints(info):
-        if isinstance(m, at.Ge):
-            lo, lo_br = m.ge, "["
-        elif isinstance(m, at.Gt):
-            lo, lo_br = m.gt, "("
-        elif isinstance(m, at.Le):
-            hi, hi_br = m.le, "]"
-        elif isinstance(m, at.Lt):
-            hi, hi_br = m.lt, ")"
-    if lo is None and hi is None:
+        if isinstance(m, at.Ge | at.Gt):
+            bounds = bounds._replace(low=getattr(m, "ge", getattr(m, "gt", None)),
+                                     low_inclusive=isinstance(m, at.Ge))
+        elif isinstance(m, at.Le | at.Lt):
+            bounds = bounds._replace(high=getattr(m, "le", getattr(m, "lt", None)),
+                                     high_inclusive=isinstance(m, at.Le))
+    if bounds.low is None and bounds.high is None:
         return None
-    lo_text = "-inf" if lo is None else _number(lo)
-    hi_text = "inf" if hi is None else _number(hi)
-    return f"{lo_br}{lo_text}, {hi_text}{hi_br}"
+    return bounds.describe()
 
 
 def validation_message(err: dict, root: type[BaseModel]) -> str:

@@ -6,9 +6,7 @@ option and the allowed range (the CLI prints it as one line and exits with code 
 
 from __future__ import annotations
 
-import numpy as np
-
-from landsight.core.errors import InputError, require_range
+from landsight.core.errors import InputError
 
 
 def add_terrain_options(group, default_size: int = 512, default_cell_m: float = 0.5,
@@ -33,16 +31,6 @@ def add_terrain_options(group, default_size: int = 512, default_cell_m: float = 
     if seed_option != "--seed":
         group.add_argument(seed_option, default=None, metavar="N",
                            help="seed of the procedural terrain, >= 0 (default: --seed)")
-
-
-def number(value, option: str, low=None, high=None, low_inclusive=True,
-           high_inclusive=True) -> float:
-    """A float option in an interval, else :class:`InputError` naming ``option``."""
-    v = require_range(option, value, low, high, low_inclusive=low_inclusive,
-                      high_inclusive=high_inclusive and high is not None)
-    if not np.isfinite(v):
-        raise InputError(option, f"must be a finite number, got {value!r}")
-    return v
 
 
 def integer(value, option: str, low: int, high: int | None = None) -> int:
