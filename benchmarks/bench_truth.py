@@ -19,11 +19,23 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 TARGET_S = 2.0
 TARGET_SPEEDUP = 100.0
+
+
+def _reference_contact():
+    """The brute-force contact reference of the tests (a file, not an installed module)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tests" / "hazard" / "contact_reference.py"
+    spec = importlib.util.spec_from_file_location("contact_reference", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.reference_contact
 
 
 def main() -> int:
@@ -36,7 +48,7 @@ def main() -> int:
     from landsight.hazard.lander import load_lander
     from landsight.hazard.truth import surface_with_rock_peaks
     from landsight.scenes.procedural import generate
-    from tests.hazard.contact_reference import reference_contact
+    reference_contact = _reference_contact()
 
     lander = load_lander("hda-reference", yaw_samples=16)
     s = 0.1
