@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import (
-    AliasChoices,
     Field,
     ValidationError,
     field_validator,
@@ -28,14 +27,16 @@ from pydantic import (
 
 from landsight.core.errors import InputError
 from landsight.core.exr import COMPRESSIONS
-from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
-from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
-from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
-from landsight.renderers.lidar import DIVERGENCE_MRAD_RANGE, LidarModel
-from landsight.renderers.radar import BEAMWIDTH_DEG_RANGE, RadarModel
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
-from landsight.scenes.surface import REFLECTANCE_MODELS
-from landsight.studies.config_types import Angle, Finite, PositiveFloat, Strict, default_of, within
+from landsight.studies.config_sensors import (  # noqa: F401  (re-exported: one schema)
+    SENSOR_NAMES,
+    CameraConfig,
+    LidarConfig,
+    MountConfig,
+    RadarConfig,
+    SensorsConfig,
+)
+from landsight.studies.config_types import Angle, Finite, PositiveFloat, Strict, within
 from landsight.studies.provenance import config_hash, input_file_digests
 from landsight.studies.validation import format_validation_error
 
@@ -121,134 +122,6 @@ class SpacecraftConfig(Strict):
     attitude_jitter_deg: Annotated[float, Field(ge=0, le=10)] = 0.0
 
 
-class MountConfig(Strict):
-    """Sensor mounting on the spacecraft (the paper's o_x, o_y, theta_x, theta_y)."""
-
-    offset_x_m: Finite = 0.0
-    offset_y_m: Finite = 0.0
-    offset_z_m: Finite = 0.0
-    roll_deg: Angle = 0.0
-    pitch_deg: Angle = 0.0
-    yaw_deg: Angle = 0.0
-
-
-class CameraConfig(Strict):
-    resolution_px: within(RESOLUTION_PX_RANGE) = 512
-    fov_deg: Annotated[float, Field(gt=0, lt=180)] | None = None
-    ifov_mrad: Annotated[float, Field(gt=0, le=100)] | None = None
-    spp: within(SPP_RANGE) = 16
-    integrator: Literal["direct", "path"] = "direct"
-    #: Path length of the "path" integrator (3 = one bounce of interreflection).
-    max_depth: within(MAX_DEPTH_RANGE) = 3
-    albedo: Annotated[float, Field(ge=0, le=1)] = 0.25
-    window_m: Annotated[float, Field(gt=0)] | None = None
-    mount: MountConfig = MountConfig()
-    # radiometric fidelity (renderers.regolith / noise / exposure / optics); the defaults
-    # reproduce the noise-free Lambertian camera
-    reflectance: Literal[REFLECTANCE_MODELS] = "lambert"
-    reflectance_params: dict[str, float | str] = {}
-    regolith_preset: Literal["moon", "mars"] | None = None
-    preset_albedo: bool = True  # with a preset: its albedo (true) or `albedo` (false)
-    noise: bool = False
-    gain_e_per_dn: Annotated[float, Field(gt=0)] = 4.0
-    read_noise_e: Annotated[float, Field(ge=0)] = 10.0
-    dark_current_e_s: Annotated[float, Field(ge=0)] = 25.0
-    full_well_e: Annotated[float, Field(gt=0)] = 16000.0
-    prnu: Annotated[float, Field(ge=0, le=0.5)] = 0.01
-    dsnu_e_s: Annotated[float, Field(ge=0)] = 5.0
-    fpn_seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
-    exposure: Literal["fixed", "auto"] = "fixed"
-    exposure_s: Annotated[float, Field(gt=0, le=1000)] = 0.01
-    auto_percentile: Annotated[float, Field(gt=0, le=100)] = 99.0
-    auto_target: Annotated[float, Field(gt=0, le=1)] = 0.8
-    psf: Literal["none", "gaussian", "airy"] = "none"
-    psf_sigma_px: Annotated[float, Field(gt=0, le=64)] = 0.5
-    airy_radius_px: Annotated[float, Field(gt=0, le=64)] = 1.22
-    jitter_rate_mrad_s: Annotated[float, Field(ge=0)] = 0.0
-    jitter_direction_deg: Annotated[float, Field(ge=-360, le=360)] = 0.0
-    jitter_rms_mrad_s: Annotated[float, Field(ge=0)] = 0.0
-    jitter_corner_hz: Annotated[float, Field(gt=0)] = 10.0
-
-    @model_validator(mode="after")
-    def _surface(self) -> CameraConfig:
-        # the reflectance parameters are checked when the study loads, not when a sample
-        # fails (an unknown name used to be accepted and ignored)
-        from landsight.renderers.regolith import make_surface
-
-        try:
-            make_surface(self.reflectance, None if (self.regolith_preset and self.preset_albedo)
-                         else self.albedo, self.reflectance_params, self.regolith_preset)
-        except InputError as exc:
-            raise InputError(exc.field if exc.field in ("albedo", "regolith_preset")
-                             else "reflectance_params", exc.message) from None
-        return self
-
-    @model_validator(mode="after")
-    def _intrinsics(self) -> CameraConfig:
-        from landsight.renderers.intrinsics import DEFAULT_IFOV_MRAD, CameraModel
-
-        if self.fov_deg is not None and self.ifov_mrad is not None:
-            raise InputError("fov_deg", "give fov_deg or ifov_mrad, not both")
-        if self.fov_deg is None:
-            CameraModel(self.resolution_px, self.resolution_px,
-                        self.ifov_mrad or DEFAULT_IFOV_MRAD)  # field of view below 180 deg
-        # the jitter blur kernel spans the line of sight's travel over the exposure
-        ifov_mrad = (math.radians(self.fov_deg) * 1e3 / self.resolution_px if self.fov_deg
-                     else self.ifov_mrad or DEFAULT_IFOV_MRAD)
-        travel_px = ((self.jitter_rate_mrad_s + 3.0 * self.jitter_rms_mrad_s)
-                     * self.exposure_s / ifov_mrad)
-        if travel_px > self.resolution_px:
-            raise InputError("jitter_rate_mrad_s",
-                             f"blurs the line of sight over {travel_px:.3g} px in the exposure, "
-                             f"more than the {self.resolution_px} px image")
-        return self
-
-
-class LidarConfig(Strict):
-    """The lidar (:class:`landsight.renderers.lidar.LidarModel`; its ranges and defaults)."""
-
-    beams: within(BEAM_RANGES["rows"]) = default_of(LidarModel, "rows")
-    fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
-    divergence_mrad: within(DIVERGENCE_MRAD_RANGE, float) = default_of(LidarModel,
-                                                                       "divergence_mrad")
-    subrays: within(BEAM_RANGES["subrays"]) = default_of(LidarModel, "subrays")
-    noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(LidarModel, "noise_m")
-    #: ``return_mode`` is its former name, still accepted
-    range_mode: Literal[LidarModel.RANGE_MODES] = Field(
-        default_of(LidarModel, "range_mode"),
-        validation_alias=AliasChoices("range_mode", "return_mode"))
-    cell_size_m: Annotated[float, Field(gt=0)] | None = None
-    mount: MountConfig = MountConfig()
-    #: Roughness beyond what the range noise explains (hazard.noise_roughness); false:
-    #: the plain largest residual, the paper's reading.
-    roughness_beyond_noise: bool = True
-
-
-class RadarConfig(Strict):
-    """The radar (:class:`landsight.renderers.radar.RadarModel`; its ranges and defaults)."""
-
-    beams: within(BEAM_RANGES["rows"]) = default_of(RadarModel, "rows")
-    fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
-    beamwidth_deg: within(BEAMWIDTH_DEG_RANGE, float) = default_of(RadarModel, "beamwidth_deg")
-    subrays: within(BEAM_RANGES["subrays"]) = default_of(RadarModel, "subrays")
-    noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(RadarModel, "noise_m")
-    range_mode: Literal[RadarModel.RANGE_MODES] = default_of(RadarModel, "range_mode")
-    cell_size_m: Annotated[float, Field(gt=0)] | None = None
-    mount: MountConfig = MountConfig()
-    roughness_beyond_noise: bool = True
-
-
-class SensorsConfig(Strict):
-    """One section per sensor; a sensor added here (and to
-    :data:`landsight.studies.sensing.SENSORS`) may appear in a suite."""
-
-    camera: CameraConfig = CameraConfig()
-    lidar: LidarConfig = LidarConfig()
-    radar: RadarConfig = RadarConfig()
-
-
-#: The sensors a study knows, in the order of their config sections.
-SENSOR_NAMES = tuple(SensorsConfig.model_fields)
 
 
 class RulesConfig(Strict):
