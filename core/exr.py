@@ -5,6 +5,8 @@ EXR file written here. Channel names are the contract documented by each product
 metadata (pose, sun, grid, seed, versions, ...) is one JSON document stored in the
 header attribute ``landsight`` so that any EXR reader can see it, and the grid of a
 map product additionally as ``grid`` so that alignment never depends on array shape.
+A product may add typed attributes (double matrices and vectors, ints, strings) that
+EXR tools read without parsing JSON (a camera frame's intrinsics and pose).
 Writes are atomic: a temporary file in the same folder is renamed into place.
 """
 
@@ -28,6 +30,11 @@ META_ATTRIBUTE = "landsight"
 COMPRESSIONS = {"none": "NO_COMPRESSION", "rle": "RLE_COMPRESSION", "zips": "ZIPS_COMPRESSION",
                 "zip": "ZIP_COMPRESSION", "piz": "PIZ_COMPRESSION",
                 "zstd": "ZSTD_COMPRESSION"}
+#: Header attribute names :func:`write_exr` sets itself or OpenEXR requires.
+RESERVED_ATTRIBUTES = frozenset({
+    META_ATTRIBUTE, "channels", "compression", "dataWindow", "displayWindow", "lineOrder",
+    "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "type", "tiles", "name",
+    "version", "chunkCount"})
 #: The compression of :func:`write_exr` unless told otherwise (single products: small
 #: files matter more than a fraction of a second); studies choose theirs
 #: (``output.exr_compression``).
@@ -35,7 +42,8 @@ DEFAULT_COMPRESSION = "zip"
 
 
 def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
-              metadata: dict | None = None, compression: str = DEFAULT_COMPRESSION) -> Path:
+              metadata: dict | None = None, compression: str = DEFAULT_COMPRESSION,
+              attributes: dict | None = None) -> Path:
     """Write 2-D channels and a JSON metadata document to ``path`` atomically.
 
     Parameters
@@ -49,6 +57,11 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
     compression : str
         One of :data:`COMPRESSIONS` (default :data:`DEFAULT_COMPRESSION`); readers need
         not know it.
+    attributes : dict, optional
+        Extra typed header attributes, name -> value, as the OpenEXR bindings store them:
+        float64 arrays of shape (4, 4), (3, 3), (3,) become ``m44d``, ``m33d``, ``v3d``,
+        int32 shape (2,) ``v2i``, ``str`` ``string``, ``int`` ``int``, a list of floats
+        ``floatvector`` (float32). Names must not be :data:`RESERVED_ATTRIBUTES`.
 
     Returns
     -------
@@ -83,6 +96,13 @@ def write_exr(path: str | os.PathLike, channels: dict[str, np.ndarray],
     header = {"compression": getattr(OpenEXR, COMPRESSIONS[compression]),
               "type": OpenEXR.scanlineimage,
               META_ATTRIBUTE: json.dumps(metadata or {}, sort_keys=True, default=_json_default)}
+    for name, value in (attributes or {}).items():
+        if name in RESERVED_ATTRIBUTES:
+            raise InputError(f"attribute {name!r}", "is reserved by OpenEXR or landsight")
+        if isinstance(value, int | np.integer) and not -2**31 <= value < 2**31:
+            # the bindings wrap it around silently
+            raise InputError(f"attribute {name!r}", f"an EXR int is int32, got {value}")
+        header[name] = value
     _use_all_cores()
     with atomic_path(path, suffix=".tmp.exr") as tmp:
         OpenEXR.File(header, out).write(tmp)

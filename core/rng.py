@@ -51,9 +51,11 @@ STREAMS: dict[str, Stream] = {
     "terrain.relief": Stream(spawn_key=(0,), why="fractal base relief of a procedural "
                              "terrain (landsight.scenes.procedural)"),
     "terrain.craters": Stream(spawn_key=(1,), why="crater sizes and centres of a procedural "
-                              "terrain (landsight.scenes.procedural)"),
+                              "terrain (landsight.scenes.procedural) or of those added onto "
+                              "a DEM (landsight.scenes.detail)"),
     "terrain.rocks": Stream(spawn_key=(2,), why="rock sizes, centres and shapes of a "
-                            "procedural terrain (landsight.scenes.procedural)"),
+                            "procedural terrain (landsight.scenes.procedural) or of those "
+                            "added onto a DEM (landsight.scenes.detail)"),
     "spacecraft.attitude_jitter": Stream(entropy=(17,), why="roll, pitch, yaw jitter of a "
                                          "study's spacecraft (landsight.studies.pipeline)"),
     "camera.los_jitter": Stream(entropy=(0x717,), why="phases of the line-of-sight jitter "

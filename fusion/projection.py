@@ -53,9 +53,13 @@ def image_footprint(sensor_pose: Pose, intrinsics: SensorIntrinsics, ground_z_m:
     return np.stack([x, y], axis=-1)
 
 
-def _image_coords(sensor_pose: Pose, x, y, ground_z_m: float, pitch: float, rows: int,
-                  cols: int):
-    """Fractional (row, col) in the image of ground points; NaN behind the sensor."""
+def image_coords(sensor_pose: Pose, x, y, ground_z_m, pitch: float, rows: int, cols: int):
+    """Fractional ``(row, col)`` in the image of world points; NaN behind the sensor.
+
+    ``x, y`` and ``ground_z_m`` (metres, world) broadcast together: a scalar
+    ``ground_z_m`` is the ground plane, an array gives every point its own height (a
+    DEM). Pixel centres are at integers; ``pitch`` is the tangent size of one pixel.
+    """
     rot = sensor_pose.rotation()
     dx = np.asarray(x, dtype=np.float64) - sensor_pose.x_m
     dy = np.asarray(y, dtype=np.float64) - sensor_pose.y_m
@@ -232,7 +236,7 @@ def _project_points(values, known, sensor_pose, intrinsics, ground_z_m, grid, me
         for du in offs:
             x = (xc + du * grid.cell_size_m)[None, :]
             y = (yc - dv * grid.cell_size_m)[:, None]
-            r, c = _image_coords(sensor_pose, x, y, ground_z_m, pitch, rows, cols)
+            r, c = image_coords(sensor_pose, x, y, ground_z_m, pitch, rows, cols)
             ri = np.floor(r + 0.5)
             ci = np.floor(c + 0.5)
             inside = (ri >= 0) & (ri < rows) & (ci >= 0) & (ci < cols)  # NaN -> False

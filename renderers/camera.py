@@ -96,10 +96,13 @@ class RenderSettings:
 
 
 def _clip_range(tscene: TerrainScene, pose: Pose) -> tuple[float, float]:
-    """Near and far clip distances that keep the whole terrain in view."""
-    g = tscene.terrain.grid
-    xmin, ymin, xmax, ymax = g.bounds
-    zmin, zmax = tscene.terrain.elevation_range_m()
+    """Near and far clip distances that keep the whole terrain (and its skirt) in view."""
+    whole = tscene.skirt if tscene.skirt is not None else tscene.terrain
+    xmin, ymin, xmax, ymax = whole.grid.bounds
+    zmin, zmax = whole.elevation_range_m()
+    if tscene.skirt is not None:  # the window's posts may rise above the skirt's means
+        z0, z1 = tscene.terrain.elevation_range_m()
+        zmin, zmax = min(zmin, z0), max(zmax, z1)
     corners = np.array([[x, y, z] for x in (xmin, xmax) for y in (ymin, ymax)
                         for z in (zmin, zmax)])
     far = float(np.linalg.norm(corners - pose.position, axis=1).max())
@@ -250,6 +253,7 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
                          settings.seed)
     meta = {
         "pose": pose.to_dict(),
+        "body": tscene.sun.body,  # scenes.body: what sets the sun and default surface
         "sun": tscene.sun.to_dict(),
         "camera": camera.to_dict(),
         "sensor": used.to_dict(),
@@ -264,10 +268,15 @@ def render_frame(tscene: TerrainScene, camera: CameraModel, pose: Pose,
         "threads": int(dr.thread_count()),
         "surface": {"reflectance": tscene.surface.reflectance, "albedo": tscene.surface.albedo,
                     "albedo_map": tscene.surface.albedo_map is not None,
-                    "params": dict(tscene.surface.params)},
+                    "params": dict(tscene.surface.params),
+                    # shading only: the N.* and incidence channels are geometric either way
+                    "normals": tscene.surface.normals},
         "robust_intersections": tscene.robust,
         "terrain": tscene.terrain.name,
         "terrain_grid": tscene.terrain.grid.to_dict(),
+        # the DEM's CRS (authority string and WKT; empty for procedural terrain)
+        "crs": str(tscene.terrain.metadata.get("crs") or ""),
+        "crs_wkt": str(tscene.terrain.metadata.get("crs_wkt") or ""),
         "versions": software_versions(),
         "world_frame": "ENU metres (scenes.grid); P channels are scene frame, "
                        "world = P + scene_frame offset",

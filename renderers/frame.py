@@ -16,18 +16,29 @@ channel             type       meaning
 ``shadow``          float32    1 where the hit point cannot see the sun, else 0
 ``label``           uint32     terrain label of the hit cell (:mod:`landsight.scenes.terrain`);
                                :data:`NO_LABEL_EXR` (= 2**32 - 1, i.e. -1 as uint32)
-                               where the ray missed or hit a nodata cell
-``valid``           float32    1 where the pixel ray hit the terrain
+                               where the ray missed or hit a nodata cell;
+                               :data:`SKIRT_LABEL` (2**32 - 2) on a large DEM's skirt
+``valid``           float32    1 where the pixel ray hit the terrain (or its skirt)
 ``shadow_fraction`` float32    only with a disc sun (``Sun.disc``): share of the solar
                                disc visible from the hit point, 0 (umbra) to 1 (fully
                                lit), :mod:`landsight.renderers.sun_disc`; NaN where not valid
+``truth_safe``      float32    only with ground truth (study samples, ``render
+                               --truth-channels``): 1 where the lander centred on the
+                               pixel's hit point is safe, 0 unsafe, NaN where not valid,
+                               off the truth grid or truth UNKNOWN (nearest truth cell)
+``truth_hazard``    float32    with ``truth_safe``: the graded truth hazard there, 0..255
+                               (255 = safe, as the ``T`` of ``truth.exr``), NaN likewise
 ==================  =========  ==========================================================
 
 Where ``valid`` is 0 the geometric channels are NaN and ``shadow`` is 0. With a disc sun
 ``shadow`` stays the binary mask of the disc's centre. The header
 ``landsight`` JSON document carries pose, sun, camera and sensor settings, seed, spp,
 integrator, Mitsuba variant, software versions, terrain name and the scene-frame offset.
-:func:`read_frame` returns a :class:`CameraFrame` equal (bit for bit) to the one written.
+Typed header attributes carry the ML geometry (``K``, ``camera_to_world``,
+``quaternion_wxyz``, sun vectors, CRS, offset: :mod:`landsight.renderers.frame_meta`), and
+:func:`write_frame` writes the same as the sidecar ``<stem>.json`` beside the EXR.
+:func:`read_frame` returns a :class:`CameraFrame` equal (bit for bit) to the one written,
+and reads files without the truth channels or attributes as well.
 """
 
 from __future__ import annotations
@@ -50,10 +61,15 @@ CHANNELS = ("R", "G", "B", "DN", "range", "P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.
             "incidence_deg", "shadow", "label", "valid")
 #: The channel a disc sun adds.
 SHADOW_FRACTION_CHANNEL = "shadow_fraction"
+#: The image-space ground-truth channels (and :class:`CameraFrame` attributes), optional.
+TRUTH_CHANNELS = ("truth_safe", "truth_hazard")
 #: Label stored in the EXR for "no terrain label" (missed ray or nodata cell).
 NO_LABEL_EXR = np.iinfo(np.uint32).max
 #: In memory, :attr:`CameraFrame.label` uses -1 for the same thing.
 NO_LABEL = -1
+#: Label of a pixel that hit a large DEM's low-resolution skirt (terrain seen, no ground
+#: truth there: :mod:`landsight.scenes.dem_window`); 2**32 - 2 in the EXR.
+SKIRT_LABEL = -2
 
 _ARRAYS = ("radiance", "dn", "range_m", "position_m", "normal", "incidence_deg", "shadow",
            "label", "valid")
@@ -90,6 +106,9 @@ class CameraFrame:
     shadow_fraction : ndarray, shape (H, W), float32, optional
         With a disc sun: share of the solar disc visible from the hit point (0-1,
         NaN where not valid); None with a point sun.
+    truth_safe, truth_hazard : ndarray, shape (H, W), float32, optional
+        Ground truth at each pixel's hit point (module docstring; 1/0/NaN and 0..255/NaN);
+        None when the frame was rendered without a truth.
     """
 
     radiance: np.ndarray
@@ -104,6 +123,8 @@ class CameraFrame:
     scene_frame: MeshFrame = field(default_factory=MeshFrame)
     metadata: dict = field(default_factory=dict)
     shadow_fraction: np.ndarray | None = None
+    truth_safe: np.ndarray | None = None
+    truth_hazard: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         rad = np.asarray(self.radiance, dtype=np.float32)
@@ -126,11 +147,12 @@ class CameraFrame:
             if a.shape != want:
                 raise InputError(name, f"must have shape {want}, got {a.shape}")
             object.__setattr__(self, name, a)
-        if self.shadow_fraction is not None:
-            sf = np.asarray(self.shadow_fraction, np.float32)
-            if sf.shape != shape:
-                raise InputError("shadow_fraction", f"must have shape {shape}, got {sf.shape}")
-            object.__setattr__(self, "shadow_fraction", sf)
+        for name in ("shadow_fraction", *TRUTH_CHANNELS):
+            if getattr(self, name) is not None:
+                a = np.asarray(getattr(self, name), np.float32)
+                if a.shape != shape:
+                    raise InputError(name, f"must have shape {shape}, got {a.shape}")
+                object.__setattr__(self, name, a)
         # JSON-normalise now (tuples -> lists, numpy scalars -> numbers) so that a frame read
         # back from its EXR header compares equal to the one written
         object.__setattr__(self, "metadata",
@@ -161,9 +183,10 @@ class CameraFrame:
             a, b = getattr(self, name), getattr(other, name)
             if a.dtype != b.dtype or a.shape != b.shape or a.tobytes() != b.tobytes():
                 return False
-        a, b = self.shadow_fraction, other.shadow_fraction
-        if (a is None) != (b is None) or (a is not None and a.tobytes() != b.tobytes()):
-            return False
+        for name in ("shadow_fraction", *TRUTH_CHANNELS):
+            a, b = getattr(self, name), getattr(other, name)
+            if (a is None) != (b is None) or (a is not None and a.tobytes() != b.tobytes()):
+                return False
         return self.scene_frame == other.scene_frame and self.metadata == other.metadata
 
     __hash__ = None  # type: ignore[assignment]
@@ -180,7 +203,8 @@ def _jsonable(obj):
 
 
 def frame_channels(frame: CameraFrame) -> dict[str, np.ndarray]:
-    """The EXR channels of ``frame`` (names as :data:`CHANNELS`, plus ``shadow_fraction``)."""
+    """The EXR channels of ``frame`` (names as :data:`CHANNELS`, plus ``shadow_fraction``
+    and :data:`TRUTH_CHANNELS` where the frame has them)."""
     ch = {"R": frame.radiance[..., 0], "G": frame.radiance[..., 1], "B": frame.radiance[..., 2],
           "DN": frame.dn.astype(np.uint32), "range": frame.range_m}
     for i, axis in enumerate("XYZ"):
@@ -192,22 +216,34 @@ def frame_channels(frame: CameraFrame) -> dict[str, np.ndarray]:
     ch["label"] = frame.label.view(np.uint32)  # -1 -> 2**32 - 1 (NO_LABEL_EXR)
     ch["valid"] = frame.valid.astype(np.float32)
     out = {name: np.ascontiguousarray(ch[name]) for name in CHANNELS}
-    if frame.shadow_fraction is not None:
-        out[SHADOW_FRACTION_CHANNEL] = np.ascontiguousarray(frame.shadow_fraction)
+    for name in (SHADOW_FRACTION_CHANNEL, *TRUTH_CHANNELS):
+        if getattr(frame, name) is not None:
+            out[name] = np.ascontiguousarray(getattr(frame, name))
     return out
 
 
 def write_frame(frame: CameraFrame, path: str | os.PathLike,
-                compression: str = DEFAULT_COMPRESSION) -> Path:
+                compression: str = DEFAULT_COMPRESSION, sidecar: bool = True) -> Path:
     """Write ``frame`` to one EXR file (atomic); its folder must exist.
 
-    ``compression``: one of :data:`landsight.core.exr.COMPRESSIONS`.
+    ``compression``: one of :data:`landsight.core.exr.COMPRESSIONS`. When the metadata
+    has the pose, camera and sun (a rendered frame), the ML geometry
+    (:func:`landsight.renderers.frame_meta.frame_geometry`) goes into typed header
+    attributes and, with ``sidecar``, into ``<stem>.json`` beside the EXR (written after
+    the EXR, so a sidecar never describes an older image).
     """
+    from landsight.renderers.frame_meta import frame_geometry, header_attributes, write_sidecar
+
     meta = dict(frame.metadata)
     meta["scene_frame"] = frame.scene_frame.to_dict()
     meta["dn_dtype"] = frame.dn.dtype.name
-    return write_exr(path, frame_channels(frame), {"camera_frame": meta},
-                     compression=compression)
+    geometry = frame_geometry(frame.metadata, frame.scene_frame.offset)
+    channels = frame_channels(frame)
+    out = write_exr(path, channels, {"camera_frame": meta}, compression=compression,
+                    attributes=None if geometry is None else header_attributes(geometry))
+    if geometry is not None and sidecar:
+        write_sidecar(out, geometry, list(channels))
+    return out
 
 
 def read_frame(path: str | os.PathLike) -> CameraFrame:
@@ -239,6 +275,7 @@ def read_frame(path: str | os.PathLike) -> CameraFrame:
         scene_frame=MeshFrame(**{k: float(v) for k, v in offset.items()}),
         metadata=meta,
         shadow_fraction=ch.get(SHADOW_FRACTION_CHANNEL),
+        **{name: ch.get(name) for name in TRUTH_CHANNELS},  # absent in older files
     )
 
 

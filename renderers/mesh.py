@@ -5,6 +5,17 @@ cells, so nodata cells become holes. Triangles are wound so that normals point
 up (+z). Vertices are expressed in the **scene frame**: world coordinates minus
 an offset (see :class:`MeshFrame`), because float32 vertex positions at
 georeferenced coordinates (e.g. 8e6 m on Mars) would lose the metre.
+
+Shading normals (issue 17, point 3): with ``normals="smooth"`` (default) every vertex
+carries the DEM's surface normal at its cell centre, ``(-dz/dx, -dz/dy, 1)`` normalised,
+from central differences of the grid (:func:`vertex_normals`), and Mitsuba interpolates
+it across each triangle; ``"faceted"`` leaves the mesh without vertex normals, so each
+triangle is shaded with its flat face normal (the DEM's triangles show at sub-cell
+resolution). Central differences are exact for a quadratic surface at the cell centres;
+at the grid's edges and next to nodata cells the difference is one-sided over valid
+cells only, so a hole's filler values never reach the shading. Only the shading changes:
+the hit's geometric normal (``si.n``), hence ranges, shadows and every ground-truth
+channel, is the face normal either way.
 """
 
 from __future__ import annotations
@@ -13,7 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from landsight.core.errors import InputError
 from landsight.renderers.albedo import ALBEDO_ATTRIBUTE
+from landsight.scenes.surface import SHADING_NORMALS
 from landsight.scenes.terrain import Terrain
 
 
@@ -85,8 +98,49 @@ def mesh_arrays(terrain: Terrain, frame: MeshFrame | None = None) -> tuple[np.nd
     return verts.reshape(-1, 3), faces
 
 
+def _grid_slope(z: np.ndarray, valid: np.ndarray, axis: int, step_m: float) -> np.ndarray:
+    """dz / d(index) / ``step_m`` along ``axis``, float32: the mean of the forward and
+    backward differences over valid pairs (central inside, one-sided next to nodata and
+    at the edges), 0 where a cell has no valid neighbour on that axis."""
+    def part(start, stop):
+        return tuple(slice(start, stop) if i == axis else slice(None) for i in range(2))
+
+    pair = valid[part(1, None)] & valid[part(None, -1)]
+    diff = np.where(pair, np.diff(z, axis=axis), np.float32(0.0))
+    total = np.zeros(z.shape, np.float32)
+    count = np.zeros(z.shape, np.float32)
+    for side in (part(None, -1), part(1, None)):  # each pair serves both of its cells
+        total[side] += diff
+        count[side] += pair
+    return total / (np.maximum(count, np.float32(1.0)) * np.float32(step_m))
+
+
+def vertex_normals(terrain: Terrain) -> np.ndarray:
+    """Unit surface normals of the DEM at every cell centre (the mesh's vertices).
+
+    ``n = (-dz/dx, -dz/dy, 1) / |...|`` with the slopes from central differences of the
+    grid (one-sided next to nodata and at the edges; see the module docstring).
+
+    Returns
+    -------
+    ndarray, shape (rows * cols, 3), float32
+        World- and scene-frame normals (a translation does not change them), upward;
+        nodata cells get a finite normal that no triangle uses.
+    """
+    z = np.asarray(terrain.elevation_m, np.float32)
+    valid = terrain.valid_mask
+    h = terrain.grid.cell_size_m
+    n = np.empty(z.shape + (3,), np.float32)
+    n[..., 0] = -_grid_slope(z, valid, axis=1, step_m=h)  # columns run east: -dz/dx
+    n[..., 1] = _grid_slope(z, valid, axis=0, step_m=h)  # rows run south: -dz/dy
+    n[..., 2] = 1.0
+    n /= np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
+    return n.reshape(-1, 3)
+
+
 def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
-                 name: str = "terrain", vertex_albedo: np.ndarray | None = None):
+                 name: str = "terrain", vertex_albedo: np.ndarray | None = None,
+                 normals: str = "smooth"):
     """A ``mitsuba.Mesh`` of the terrain (variant must be set; see
     :mod:`landsight.renderers.backend`).
 
@@ -100,6 +154,9 @@ def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
     vertex_albedo : ndarray, shape (rows, cols), optional
         Per-cell albedo in [0, 1], attached as the RGB vertex attribute
         :data:`landsight.renderers.albedo.ALBEDO_ATTRIBUTE` (one vertex per cell centre).
+    normals : {"smooth", "faceted"}
+        Shading normals (:data:`landsight.scenes.surface.SHADING_NORMALS`): vertex normals
+        of :func:`vertex_normals` (default), or none (flat face normals).
     """
     from landsight.renderers.backend import mitsuba
 
@@ -108,11 +165,19 @@ def terrain_mesh(terrain: Terrain, frame: MeshFrame | None = None, bsdf=None,
     props = mi.Properties()
     if bsdf is not None:
         props["bsdf"] = bsdf
-    mesh = mi.Mesh(name, verts.shape[0], faces.shape[0], props=props, has_vertex_normals=False)
+    if normals not in SHADING_NORMALS:
+        raise InputError("normals", f"must be one of {', '.join(SHADING_NORMALS)}, "
+                                    f"got {normals!r}")
+    smooth = normals == "smooth"
+    mesh = mi.Mesh(name, verts.shape[0], faces.shape[0], props=props,
+                   has_vertex_normals=smooth)
     params = mi.traverse(mesh)
     # the parameter's own array type: mi.Float in JIT variants, ArrayXf in scalar ones
     params["vertex_positions"] = type(params["vertex_positions"])(verts.ravel())
     params["faces"] = type(params["faces"])(faces.ravel())
+    if smooth:  # set with the positions: one update, and Mitsuba keeps these normals
+        params["vertex_normals"] = type(params["vertex_normals"])(
+            vertex_normals(terrain).ravel())
     params.update()
     if vertex_albedo is not None:
         a = terrain.grid.check_array(np.asarray(vertex_albedo, dtype=np.float32), "albedo_map")

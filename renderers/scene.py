@@ -10,6 +10,7 @@ each with ``E / N`` (:mod:`landsight.renderers.sun_disc`). The sky term is a ``c
 environment of radiance ``sky_fraction E / pi`` (irradiance ``sky_fraction E`` on an
 unobstructed horizontal plane). The surface BSDF is chosen by name through
 :mod:`landsight.renderers.reflectance`; an albedo map rides on the mesh as a vertex attribute.
+The mesh's shading normals are ``surface.normals`` (:mod:`landsight.renderers.mesh`).
 
 Rays for ground truth (camera pixels, lidar beams, shadow rays) are traced with
 :meth:`TerrainScene.ray_intersect` and :meth:`TerrainScene.ray_test`, which take and
@@ -57,6 +58,9 @@ class TerrainScene:
         Scene-frame offset (world = scene + offset).
     sun : Sun or None
     surface : Surface
+    skirt : Terrain or None
+        A large DEM's low-resolution far field around ``terrain`` (its own mesh,
+        :mod:`landsight.renderers.skirt`): rendered and traced, never ground truth.
     """
 
     scene: mi.Scene
@@ -66,6 +70,7 @@ class TerrainScene:
     surface: Surface
     robust: bool = True
     extra: dict = field(default_factory=dict)
+    skirt: Terrain | None = None
 
     def set_sun(self, sun: Sun) -> None:
         """Move the sun without rebuilding the scene (much faster than a reload).
@@ -204,7 +209,8 @@ def _scalar_test(mi, scene, o: np.ndarray, d: np.ndarray, max_distance_m: float 
 
 
 def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | None = None,
-                robust: bool = True, frame: MeshFrame | None = None) -> TerrainScene:
+                robust: bool = True, frame: MeshFrame | None = None,
+                skirt: Terrain | None = None) -> TerrainScene:
     """Build the Mitsuba scene of ``terrain``.
 
     Parameters
@@ -220,6 +226,10 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
         ground truth must never miss.
     frame : MeshFrame, optional
         Scene frame; default :meth:`MeshFrame.for_terrain`.
+    skirt : Terrain, optional
+        The far field of a large DEM's window (:mod:`landsight.scenes.dem_window`),
+        meshed around ``terrain`` by :func:`landsight.renderers.skirt.skirt_mesh` with
+        the surface's model at a constant albedo (an albedo map's mean).
 
     Returns
     -------
@@ -231,8 +241,22 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
     if surface.albedo_map is not None:
         terrain.grid.check_array(surface.albedo_map, "albedo_map")
     bsdf = mi.load_dict(bsdf_dict(surface))
-    mesh = terrain_mesh(terrain, frame, bsdf=bsdf, vertex_albedo=surface.albedo_map)
+    mesh = terrain_mesh(terrain, frame, bsdf=bsdf, vertex_albedo=surface.albedo_map,
+                        normals=surface.normals)
     desc = {"type": "scene", "terrain": mesh}
+    if skirt is not None:
+        from dataclasses import replace
+
+        from landsight.renderers.skirt import skirt_mesh
+
+        plain = surface if surface.albedo_map is None else replace(
+            surface, albedo=float(np.mean(surface.albedo_map)), albedo_map=None)
+        far = skirt_mesh(terrain, skirt, frame, bsdf=bsdf if plain is surface
+                         else mi.load_dict(bsdf_dict(plain)))
+        if far is not None:
+            desc["skirt"] = far
+        else:
+            skirt = None
     if robust:
         desc["embree_use_robust_intersections"] = True
     if sun is not None:
@@ -245,7 +269,7 @@ def build_scene(terrain: Terrain, sun: Sun | None = None, surface: Surface | Non
                 "type": "rgb", "value": float(sun.sky_fraction * sun.irradiance_w_m2 / np.pi)}}
     scene = mi.load_dict(desc)
     ts = TerrainScene(scene=scene, terrain=terrain, frame=frame, sun=sun, surface=surface,
-                      robust=robust)
+                      robust=robust, skirt=skirt)
     if sun is not None:
         # the emitters' frames as set_sun sets them: a scene built under this sun and one
         # moved here from another sun render the same pixels (a resumed study matches)

@@ -40,7 +40,7 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.renderers.backend import is_jit_variant, mitsuba
-from landsight.renderers.frame import NO_LABEL
+from landsight.renderers.frame import NO_LABEL, SKIRT_LABEL
 from landsight.renderers.intrinsics import CameraModel, pixel_directions
 from landsight.renderers.scene import TerrainScene
 from landsight.renderers.sun_disc import disc_directions, probe_directions
@@ -110,6 +110,8 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
         r = np.clip(row.astype(np.int64), 0, g.rows - 1)
         c = np.clip(col.astype(np.int64), 0, g.cols - 1)
         labels[hit] = tscene.terrain.labels[r, c]
+        if tscene.skirt is not None:
+            labels[hit] = np.where(_on_skirt(tscene, p_scene[hit]), SKIRT_LABEL, labels[hit])
     miss = ~hit
     rng[miss] = np.nan
     incidence[miss] = np.nan
@@ -123,6 +125,17 @@ def trace_ground_truth(tscene: TerrainScene, camera: CameraModel, pose: Pose,
                        normal=n.reshape(h, w, 3), incidence_deg=incidence.reshape(h, w),
                        shadow=shadow.reshape(h, w), label=labels.reshape(h, w),
                        valid=hit.reshape(h, w), shadow_fraction=fraction)
+
+
+def _on_skirt(tscene: TerrainScene, points_scene: np.ndarray) -> np.ndarray:
+    """True where a hit point lies outside the window mesh's extent (its first to last
+    cell centre, to a thousandth of a cell): on the skirt or its seam."""
+    g, off = tscene.terrain.grid, tscene.frame
+    row, col = g.fractional_rc_of(points_scene[:, 0] + off.offset_x_m,
+                                  points_scene[:, 1] + off.offset_y_m)
+    tol = 1e-3
+    return ((col < -tol) | (col > g.cols - 1 + tol) | (row < -tol)
+            | (row > g.rows - 1 + tol))
 
 
 def _trace_numpy(tscene: TerrainScene, camera: CameraModel, pose: Pose):

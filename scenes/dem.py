@@ -13,14 +13,23 @@ Note that the world frame of a real DEM is the file's projected frame (its
 ``x, y`` in metres), and that ISIS3 "DEM" cubes may hold planetary radius
 rather than elevation - the values are used as they are.
 
+A window of a large DEM (issue 17, point 5) is read with rasterio windows
+(``load_dem(..., window=(xmin, ymin, xmax, ymax))``, :func:`window_cells`), so memory
+scales with the window, not the file; :func:`dem_info` reads the header only (the whole
+raster's grid, CRS and overviews). Which window the sensors need, and the low-resolution
+skirt around it, are :mod:`landsight.scenes.dem_window`'s.
+
 :func:`save_geotiff` writes a float32, single-band GeoTIFF with NaN as nodata,
 for elevation and other maps on a :class:`landsight.scenes.grid.GeoGrid`.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +46,9 @@ DEM_FIELD = "--dem"
 MAX_ELEVATION_M = 1e5
 
 
-def load_dem(path: str | os.PathLike, band: int = 1) -> Terrain:
-    """Load one band of a georeferenced raster DEM.
+def load_dem(path: str | os.PathLike, band: int = 1, window=None, margin_m: float = 0.0,
+             decimation: int = 1) -> Terrain:
+    """Load one band of a georeferenced raster DEM, whole or a window of it.
 
     Parameters
     ----------
@@ -47,57 +57,73 @@ def load_dem(path: str | os.PathLike, band: int = 1) -> Terrain:
         PDS4 ``.xml``, ENVI, ...).
     band : int
         1-based band index, default 1.
+    window : (xmin, ymin, xmax, ymax), optional
+        World bounds (m) to read instead of the whole raster (issue 17, point 5): a
+        rasterio window of the cells that cover them plus ``margin_m``, snapped outward
+        to whole cells and clipped to the raster (:func:`window_cells`), so that memory
+        scales with the window, not the file. A window read equals the same slice of
+        the whole read, bit for bit.
+    margin_m : float
+        Added on every side of ``window``, metres, >= 0.
+    decimation : int
+        >= 1: cells ``decimation`` times larger, each the mean of the valid posts under
+        it (GDAL ``average`` resampling, which reads the file's overviews where it has
+        them); the window is snapped to whole coarse cells of the raster's own lattice.
 
     Returns
     -------
     Terrain
         ``elevation_m`` float32 (scale and offset applied), ``nodata_mask``
         from the nodata value, the dataset mask and non-finite values, grid
-        from the transform; ``name`` is the path; ``metadata`` holds
+        from the transform (of the window); ``name`` is the path; ``metadata`` holds
         ``source``, ``crs`` (rasterio's ``CRS.to_string()``: an authority code
         such as ``"ESRI:103885"`` where one exists, else WKT; ``""`` when
-        absent), ``crs_wkt``, ``driver``, ``band``, ``nodata`` and ``units``.
+        absent), ``crs_wkt``, ``driver``, ``band``, ``nodata`` and ``units``; a window
+        or decimated read adds ``window`` (``row_off``, ``col_off``, ``rows``, ``cols``
+        in raster cells, and ``decimation``), ``raster_shape`` (rows, cols of the whole
+        raster) and ``raster_bounds`` (its outer edges, m).
 
     Raises
     ------
     InputError
         Field ``--dem``: the file is missing or unreadable, the band does not
-        exist, the DEM is smaller than 2 x 2, every cell is nodata, or the
-        cells are not square, north-up and unrotated (or the file has no
-        georeferencing).
+        exist, the DEM (or the window's part of it) is smaller than 2 x 2, every cell
+        is nodata, or the cells are not square, north-up and unrotated (or the file has
+        no georeferencing); field ``window``, ``margin_m`` or ``decimation``: bad values.
     """
     import rasterio
-    from rasterio.errors import NotGeoreferencedWarning, RasterioError
+    from rasterio.errors import RasterioError
+    from rasterio.windows import Window
 
     p = Path(path)
-    if not p.exists():
-        raise InputError(DEM_FIELD, f"file '{p}' not found")
-    if p.is_dir():
-        raise InputError(DEM_FIELD, f"'{p}' is a folder, not a DEM file")
+    bounds = _check_window(window, margin_m, decimation)
     try:
-        with warnings.catch_warnings():
-            # A file without georeferencing is reported as an InputError below.
-            warnings.simplefilter("ignore", NotGeoreferencedWarning)
-            ds = rasterio.open(p)
-        with ds:
-            if isinstance(band, bool) or not isinstance(band, int | np.integer) \
-                    or not 1 <= band <= ds.count:
-                raise InputError("band", f"must be an integer in [1, {ds.count}] for '{p}', "
-                                         f"got {band!r}")
-            rows, cols = ds.height, ds.width
-            if rows < 2 or cols < 2:
-                raise InputError(DEM_FIELD, f"DEM '{p}' must be at least 2 x 2 cells, "
-                                            f"got {rows} x {cols}")
-            if ds.crs is not None and ds.crs.is_geographic:
-                raise InputError(DEM_FIELD, _degrees_message(p, ds))
-            try:
-                grid = GeoGrid.from_affine(ds.transform, rows, cols)
-            except InputError as err:
-                hint = (" (the file has no georeferencing)" if ds.transform.is_identity
-                        else "")
-                raise InputError(DEM_FIELD, f"'{p}': {err.message}{hint}") from None
-            data = ds.read(band, masked=True)
-            valid = ds.read_masks(band) > 0
+        with _open_checked(p, band) as (ds, grid):
+            partial = bounds is not None or decimation > 1
+            if partial:
+                r0, c0, h, w = window_cells(grid, bounds or grid.bounds, margin_m, decimation)
+                if h < 2 * decimation or w < 2 * decimation:
+                    raise InputError(DEM_FIELD, _off_raster_message(p, grid, bounds, margin_m))
+                win = Window(c0, r0, w, h)
+                shape = (h // decimation, w // decimation)
+                with rasterio.Env(GDAL_CACHEMAX=GDAL_CACHE_MB):
+                    if decimation == 1:
+                        data = ds.read(band, window=win, masked=True)
+                        valid = ds.read_masks(band, window=win) > 0
+                    else:  # a coarse cell is valid where any post under it is
+                        from rasterio.enums import Resampling
+
+                        data = ds.read(band, window=win, out_shape=shape, masked=True,
+                                       resampling=Resampling.average)
+                        valid = ds.read_masks(band, window=win, out_shape=shape,
+                                              resampling=Resampling.average) > 0
+                full = grid
+                grid = GeoGrid(full.origin_x_m + c0 * full.cell_size_m,
+                               full.origin_y_m - r0 * full.cell_size_m,
+                               full.cell_size_m * decimation, shape[0], shape[1])
+            else:
+                data = ds.read(band, masked=True)
+                valid = ds.read_masks(band) > 0
             scale = ds.scales[band - 1] if ds.scales else 1.0
             offset = ds.offsets[band - 1] if ds.offsets else 0.0
             crs = ds.crs
@@ -110,12 +136,18 @@ def load_dem(path: str | os.PathLike, band: int = 1) -> Terrain:
                 "nodata": None if ds.nodata is None else float(ds.nodata),
                 "units": ds.units[band - 1] if ds.units else None,
             }
+            if partial:
+                meta.update(window={"row_off": r0, "col_off": c0, "rows": h, "cols": w,
+                                    "decimation": int(decimation)},
+                            raster_shape=[full.rows, full.cols],
+                            raster_bounds=[float(b) for b in full.bounds])
     except RasterioError as err:
         raise InputError(DEM_FIELD, f"cannot read '{p}' as a raster: {err}") from None
     values = np.ma.getdata(data).astype(np.float64)
     mask = np.ma.getmaskarray(data) | ~valid | ~np.isfinite(values)
     if mask.all():
-        raise InputError(DEM_FIELD, f"DEM '{p}' has no valid cell (all nodata)")
+        raise InputError(DEM_FIELD, f"DEM '{p}' has no valid cell (all nodata)"
+                                    + (" in the window" if partial else ""))
     if scale not in (None, 1.0) or offset not in (None, 0.0):
         values = values * (1.0 if scale is None else scale) + (0.0 if offset is None else offset)
     wild = ~mask & (np.abs(values) > MAX_ELEVATION_M)
@@ -129,6 +161,156 @@ def load_dem(path: str | os.PathLike, band: int = 1) -> Terrain:
     values[mask] = 0.0  # Terrain replaces masked values by the valid median
     return Terrain(elevation_m=values.astype(np.float32), grid=grid, nodata_mask=mask,
                    name=str(p), metadata=meta)
+
+
+@dataclass(frozen=True)
+class DemInfo:
+    """What a DEM file is, read from its header only (no elevation is read).
+
+    Attributes
+    ----------
+    path : str
+        The file, resolved.
+    band : int
+        The band that is read.
+    grid : GeoGrid
+        The whole raster's grid (its bounds and centre are the DEM's).
+    crs, crs_wkt : str
+        As in :func:`load_dem`'s metadata (``""`` without a CRS).
+    overviews : tuple of int
+        The band's overview decimation factors (empty where the file has none).
+    """
+
+    path: str
+    band: int
+    grid: GeoGrid
+    crs: str
+    crs_wkt: str
+    overviews: tuple[int, ...]
+
+    @property
+    def cells(self) -> int:
+        """Posts in the raster, ``rows * cols``."""
+        return self.grid.rows * self.grid.cols
+
+
+def dem_info(path: str | os.PathLike, band: int = 1) -> DemInfo:
+    """The header of a DEM (:class:`DemInfo`), with :func:`load_dem`'s checks and errors."""
+    from rasterio.errors import RasterioError
+
+    p = Path(path)
+    try:
+        with _open_checked(p, band) as (ds, grid):
+            crs = ds.crs
+            return DemInfo(path=str(p.resolve()), band=int(band), grid=grid,
+                           crs="" if crs is None else crs.to_string(),
+                           crs_wkt="" if crs is None else crs.to_wkt(),
+                           overviews=tuple(int(f) for f in ds.overviews(band)))
+    except RasterioError as err:
+        raise InputError(DEM_FIELD, f"cannot read '{p}' as a raster: {err}") from None
+
+
+def window_cells(grid: GeoGrid, bounds: tuple[float, float, float, float],
+                 margin_m: float = 0.0, decimation: int = 1) -> tuple[int, int, int, int]:
+    """The cells of ``grid`` that cover ``bounds`` plus ``margin_m`` on every side.
+
+    Parameters
+    ----------
+    grid : GeoGrid
+        The whole raster's grid.
+    bounds : (xmin, ymin, xmax, ymax)
+        World bounds, metres.
+    margin_m : float
+        Added on every side, metres.
+    decimation : int
+        The window's offset and size are snapped outward to multiples of this many
+        cells, then clipped to the whole multiples inside the raster.
+
+    Returns
+    -------
+    (row_off, col_off, rows, cols) : tuple of int
+        In raster cells; ``rows`` or ``cols`` is 0 where the bounds miss the raster.
+    """
+    xmin, ymin, xmax, ymax = (float(b) for b in bounds)
+    c, k = grid.cell_size_m, int(decimation)
+    # a bound on a cell edge (to rounding) does not pull in the next cell
+    c0 = math.floor((xmin - margin_m - grid.origin_x_m) / c + 1e-9)
+    c1 = math.ceil((xmax + margin_m - grid.origin_x_m) / c - 1e-9)
+    r0 = math.floor((grid.origin_y_m - ymax - margin_m) / c + 1e-9)
+    r1 = math.ceil((grid.origin_y_m - ymin + margin_m) / c - 1e-9)
+    c0, r0 = max(0, (c0 // k) * k), max(0, (r0 // k) * k)
+    c1 = min((grid.cols // k) * k, -(-c1 // k) * k)
+    r1 = min((grid.rows // k) * k, -(-r1 // k) * k)
+    return r0, c0, max(0, r1 - r0), max(0, c1 - c0)
+
+
+#: GDAL's block cache while a window is read, MB: the cache otherwise grows to 5 % of the
+#: machine's memory on a decimated read of a file without overviews (every block is read).
+GDAL_CACHE_MB = 64
+
+
+def _check_window(window, margin_m, decimation) -> tuple[float, float, float, float] | None:
+    """The window's bounds as floats (None for the whole raster), its margin and
+    decimation checked."""
+    if isinstance(decimation, bool) or not isinstance(decimation, int | np.integer) \
+            or decimation < 1:
+        raise InputError("decimation", f"must be an integer >= 1, got {decimation!r}")
+    if not (isinstance(margin_m, int | float | np.floating) and math.isfinite(margin_m)
+            and margin_m >= 0):
+        raise InputError("margin_m", f"must be a finite number >= 0 (metres), got {margin_m!r}")
+    if window is None:
+        return None
+    try:
+        b = tuple(float(v) for v in window)
+    except (TypeError, ValueError):
+        b = ()
+    if len(b) != 4 or not all(math.isfinite(v) for v in b) or b[0] >= b[2] or b[1] >= b[3]:
+        raise InputError("window", f"must be (xmin, ymin, xmax, ymax) in metres with xmin < "
+                                   f"xmax and ymin < ymax, got {window!r}")
+    return b
+
+
+def _off_raster_message(path: Path, grid: GeoGrid, bounds, margin_m: float) -> str:
+    """Why a window has fewer than 2 x 2 cells of the raster (one line)."""
+    gx0, gy0, gx1, gy1 = grid.bounds
+    x0, y0, x1, y1 = bounds if bounds is not None else grid.bounds
+    return (f"the window x {x0 - margin_m:.6g}..{x1 + margin_m:.6g} m, y "
+            f"{y0 - margin_m:.6g}..{y1 + margin_m:.6g} m holds fewer than 2 x 2 cells of "
+            f"'{path}' (it spans x {gx0:.6g}..{gx1:.6g} m, y {gy0:.6g}..{gy1:.6g} m)")
+
+
+@contextmanager
+def _open_checked(p: Path, band):
+    """The open dataset and its grid, with every check of :func:`load_dem` done."""
+    import rasterio
+    from rasterio.errors import NotGeoreferencedWarning
+
+    if not p.exists():
+        raise InputError(DEM_FIELD, f"file '{p}' not found")
+    if p.is_dir():
+        raise InputError(DEM_FIELD, f"'{p}' is a folder, not a DEM file")
+    with warnings.catch_warnings():
+        # A file without georeferencing is reported as an InputError below.
+        warnings.simplefilter("ignore", NotGeoreferencedWarning)
+        ds = rasterio.open(p)
+    with ds:
+        if isinstance(band, bool) or not isinstance(band, int | np.integer) \
+                or not 1 <= band <= ds.count:
+            raise InputError("band", f"must be an integer in [1, {ds.count}] for '{p}', "
+                                     f"got {band!r}")
+        rows, cols = ds.height, ds.width
+        if rows < 2 or cols < 2:
+            raise InputError(DEM_FIELD, f"DEM '{p}' must be at least 2 x 2 cells, "
+                                        f"got {rows} x {cols}")
+        if ds.crs is not None and ds.crs.is_geographic:
+            raise InputError(DEM_FIELD, _degrees_message(p, ds))
+        try:
+            grid = GeoGrid.from_affine(ds.transform, rows, cols)
+        except InputError as err:
+            hint = (" (the file has no georeferencing)" if ds.transform.is_identity
+                    else "")
+            raise InputError(DEM_FIELD, f"'{p}': {err.message}{hint}") from None
+        yield ds, grid
 
 
 def _degrees_message(path: Path, ds) -> str:

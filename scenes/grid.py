@@ -194,3 +194,34 @@ class GeoGrid:
     def from_dict(cls, d: dict) -> GeoGrid:
         return cls(float(d["origin_x_m"]), float(d["origin_y_m"]), float(d["cell_size_m"]),
                    int(d["rows"]), int(d["cols"]))
+
+
+def sample_nearest(grid: GeoGrid, values: np.ndarray, x_m, y_m,
+                   fill: float = np.nan) -> np.ndarray:
+    """The value of the cell of ``grid`` that contains each world point (nearest cell).
+
+    Parameters
+    ----------
+    grid : GeoGrid
+    values : ndarray, shape (rows, cols)
+        A map on ``grid``.
+    x_m, y_m : array_like, same shape
+        World coordinates, metres; NaN allowed (gives ``fill``).
+    fill : float
+        The value off the grid and at NaN points.
+
+    Returns
+    -------
+    ndarray, float64, the shape of ``x_m``
+    """
+    values = grid.check_array(np.asarray(values), "values")
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
+    finite = np.isfinite(x) & np.isfinite(y)
+    inside = finite & grid.contains(np.where(finite, x, np.inf), np.where(finite, y, np.inf))
+    r, c = grid.rc_of(np.where(inside, x, grid.origin_x_m), np.where(inside, y, grid.origin_y_m))
+    # a point a rounding error inside the far edge may floor onto the next cell
+    r, c = np.clip(r, 0, grid.rows - 1), np.clip(c, 0, grid.cols - 1)
+    out = np.full(x.shape, float(fill))
+    out[inside] = values[r[inside], c[inside]]
+    return out

@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.scenes.body import BODIES, DEFAULT_BODY, get_body
 
-#: Mean solar irradiance at Mars' mean distance (1.524 AU), W/m^2 - a default.
-MARS_SOLAR_IRRADIANCE_W_M2 = 586.2
+#: Mean solar irradiance at Mars' mean distance (1.524 AU), W/m^2 - the default
+#: (:data:`landsight.scenes.body.DEFAULT_BODY`).
+MARS_SOLAR_IRRADIANCE_W_M2 = BODIES["mars"].mean_irradiance_w_m2
 #: Solar angular diameter at 1 AU, degrees.
 SUN_ANGULAR_DIAMETER_1AU_DEG = 0.533
 
@@ -40,14 +42,19 @@ class Sun:
         Render the sun as a disc of :attr:`angular_diameter_deg` (penumbrae, and the
         ``shadow_fraction`` ground truth; :mod:`landsight.renderers.sun_disc`) instead of a
         point at infinity (hard shadows, the default).
+    body : str
+        The body it shines on (:data:`landsight.scenes.body.BODIES`), recorded with the
+        frame; the other fields are not derived from it here
+        (:mod:`landsight.studies.body_defaults` does that).
     """
 
     elevation_deg: float = 30.0
     azimuth_deg: float = 135.0
     irradiance_w_m2: float = MARS_SOLAR_IRRADIANCE_W_M2
     sky_fraction: float = 0.0
-    distance_au: float = 1.524
+    distance_au: float = BODIES[DEFAULT_BODY].mean_distance_au
     disc: bool = False
+    body: str = DEFAULT_BODY
 
     def __post_init__(self) -> None:
         require_range("sun_elevation_deg", self.elevation_deg, 0.0, 90.0, low_inclusive=False)
@@ -58,6 +65,7 @@ class Sun:
         require_range("sky_fraction", self.sky_fraction, 0.0, 1.0, high_inclusive=False)
         require_range("distance_au", self.distance_au, 0.0, None, low_inclusive=False)
         object.__setattr__(self, "disc", bool(self.disc))
+        get_body(self.body)
 
     @property
     def direction(self) -> np.ndarray:
@@ -73,4 +81,4 @@ class Sun:
     def to_dict(self) -> dict:
         return {"elevation_deg": self.elevation_deg, "azimuth_deg": self.azimuth_deg,
                 "irradiance_w_m2": self.irradiance_w_m2, "sky_fraction": self.sky_fraction,
-                "distance_au": self.distance_au, "disc": self.disc}
+                "distance_au": self.distance_au, "disc": self.disc, "body": self.body}

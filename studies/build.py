@@ -7,11 +7,15 @@ options (:mod:`landsight.studies.cli.sections`) instead of assembling models its
 so that a value means the same thing, with the same valid range, wherever it is given.
 
 Every function here is pure: no Mitsuba variant is set and nothing touches the disk
-(a real DEM is read only by :func:`terrain`).
+(a real DEM is read only by :func:`terrain`, an albedo map only by :func:`surface` and
+:func:`with_albedo_map`).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+from landsight.core.errors import InputError
 from landsight.renderers.camera import RenderSettings
 from landsight.renderers.detector_noise import NoiseModel
 from landsight.renderers.exposure import ExposureControl
@@ -31,20 +35,40 @@ from landsight.studies.config import (
     MountConfig,
     RadarConfig,
     SunConfig,
+    SurfaceConfig,
     TerrainConfig,
 )
 
 
-def terrain(cfg: TerrainConfig) -> Terrain:
-    """The terrain of ``cfg``: a procedural kind with its seed, or a real DEM."""
-    return load_terrain(cfg.kind, cfg.dem, seed=cfg.seed, size_cells=cfg.size_cells,
-                        cell_size_m=cfg.cell_size_m)
+def terrain(cfg: TerrainConfig, window=None) -> Terrain:
+    """The terrain of ``cfg``: a procedural kind with its seed, or a real DEM (only its
+    ``window``, a :class:`landsight.scenes.dem_window.DemWindow`, where given); with the
+    sub-DEM detail keys (:mod:`landsight.scenes.detail`) added to the DEM after it is
+    loaded, or replacing the procedural kind's own rocks and craters."""
+    from landsight.scenes.detail import SubDemDetail, add_detail, procedural_overrides
+    from landsight.scenes.grid import GeoGrid
+
+    detail = SubDemDetail(cfg.rock_abundance, cfg.crater_density_per_km2,
+                          cfg.detail_cell_size_m)
+    overrides = {} if cfg.dem is not None else procedural_overrides(
+        cfg.kind, GeoGrid.centered(cfg.size_cells, cfg.size_cells, cfg.cell_size_m), detail)
+    loaded = load_terrain(cfg.kind, cfg.dem, seed=cfg.seed, size_cells=cfg.size_cells,
+                          cell_size_m=cfg.cell_size_m, window=window, **overrides)
+    return loaded if cfg.dem is None else add_detail(loaded, detail, cfg.seed)
 
 
-def sun(cfg: SunConfig) -> Sun:
-    """The sun of ``cfg`` (a point sun, or a disc with ``disc = true``)."""
+def sun(cfg: SunConfig, body: str | None = None) -> Sun:
+    """The sun of ``cfg`` (a point sun, or a disc with ``disc = true``) on ``body``
+    (default :data:`landsight.scenes.body.DEFAULT_BODY`), whose distance and irradiance
+    fill those ``cfg`` leaves out (:func:`landsight.studies.body_defaults.resolve_sun`)."""
+    from landsight.scenes.body import DEFAULT_BODY, get_body
+    from landsight.studies.body_defaults import resolve_sun
+
+    b = get_body(body or DEFAULT_BODY)
+    cfg = resolve_sun(cfg, b)
     return Sun(cfg.elevation_deg, cfg.azimuth_deg, cfg.irradiance_w_m2,
-               sky_fraction=cfg.sky_fraction, distance_au=cfg.distance_au, disc=cfg.disc)
+               sky_fraction=cfg.sky_fraction, distance_au=cfg.distance_au, disc=cfg.disc,
+               body=b.name)
 
 
 def mount(cfg: MountConfig) -> Mount:
@@ -53,13 +77,48 @@ def mount(cfg: MountConfig) -> Mount:
                  Attitude(cfg.roll_deg, cfg.pitch_deg, cfg.yaw_deg))
 
 
-def surface(cc: CameraConfig) -> Surface:
-    """The terrain's reflectance model of the camera section (a preset's albedo unless
-    ``preset_albedo = false``)."""
+def surface(cc: CameraConfig, sc: SurfaceConfig | None = None,
+            terrain: Terrain | None = None) -> Surface:
+    """The terrain's surface: the reflectance model of the camera section (a preset's
+    albedo unless ``preset_albedo = false``), with the shading normals and albedo map of
+    the ``surface`` section ``sc`` (default: smooth normals, no map).
+
+    A map (``sc.albedo_map``) is read onto ``terrain``'s grid (:func:`with_albedo_map`),
+    so ``terrain`` is needed then.
+    """
     from landsight.renderers.regolith import make_surface
 
+    sc = sc or SurfaceConfig()
+    if cc.reflectance is None:  # not resolved for a body: the default body's surface
+        from landsight.scenes.body import BODIES, DEFAULT_BODY
+        from landsight.studies.body_defaults import resolve_camera
+
+        cc = resolve_camera(cc, BODIES[DEFAULT_BODY])
     albedo = None if (cc.regolith_preset and cc.preset_albedo) else cc.albedo
-    return make_surface(cc.reflectance, albedo, cc.reflectance_params, cc.regolith_preset)
+    base = replace(make_surface(cc.reflectance, albedo, cc.reflectance_params,
+                                cc.regolith_preset), normals=sc.normals)
+    if sc.albedo_map is None:
+        return base
+    if terrain is None:
+        raise ValueError("an albedo map is read onto a terrain's grid: pass the terrain")
+    return with_albedo_map(base, sc.albedo_map, terrain)
+
+
+def with_albedo_map(base: Surface, path: str, terrain: Terrain,
+                    field: str = "surface.albedo_map") -> Surface:
+    """``base`` with the albedo raster ``path`` resampled onto ``terrain``'s grid
+    (:func:`landsight.scenes.albedo_map.read_albedo_map`; cells it does not cover keep
+    ``base.albedo``), checked against the model's energy bound; errors name ``field``."""
+    from landsight.renderers.regolith import check_surface
+    from landsight.scenes.albedo_map import read_albedo_map
+
+    amap = read_albedo_map(path, terrain, base.albedo, field=field)
+    mapped = replace(base, albedo_map=amap)
+    try:
+        check_surface(mapped)
+    except InputError as exc:  # the scalar passed at load time: the map broke the bound
+        raise InputError(field, exc.message) from None
+    return mapped
 
 
 def camera(cc: CameraConfig) -> CameraModel:

@@ -27,7 +27,11 @@ from pydantic import (
 
 from landsight.core.errors import InputError
 from landsight.core.exr import COMPRESSIONS
+from landsight.scenes.body import BODY_NAMES
+from landsight.scenes.dem_window import DEM_READS
+from landsight.scenes.detail import CRATER_DENSITY_RANGE, DETAIL_CELL_RANGE, ROCK_ABUNDANCE_RANGE
 from landsight.scenes.procedural import SIZE_CELLS_RANGE, TERRAIN_KINDS
+from landsight.scenes.surface import SHADING_NORMALS
 from landsight.studies.config_sensors import (  # noqa: F401  (re-exported: one schema)
     SENSOR_NAMES,
     CameraConfig,
@@ -47,13 +51,41 @@ MAX_REPLICATES = 1000
 
 
 class TerrainConfig(Strict):
-    """A procedural terrain (``kind`` + ``seed``) or a real DEM (``dem``), not both."""
+    """A procedural terrain (``kind`` + ``seed``) or a real DEM (``dem``), not both.
+
+    Sub-DEM detail (:mod:`landsight.scenes.detail`), on either: ``rock_abundance``
+    (Golombek-Rapp ``k``, 0 = no rocks), ``crater_density_per_km2`` (craters >= 2 m per
+    km^2), None = the kind's own (procedural) or none (DEM); ``detail_cell_size_m``
+    refines a DEM first (a whole divisor of its cell). Drawn from ``seed``.
+
+    ``dem_read`` (:mod:`landsight.scenes.dem_window`): "auto" reads a DEM of up to
+    4096^2 posts whole and a larger one by window (what the sensors see, plus a
+    low-resolution skirt); "whole" and "window" force either.
+    """
 
     kind: Literal[TERRAIN_KINDS] = "default"
     dem: str | None = None
     seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
     size_cells: within(SIZE_CELLS_RANGE) = 256
     cell_size_m: Annotated[float, Field(gt=0, le=100)] = 0.5
+    rock_abundance: within(ROCK_ABUNDANCE_RANGE, float) | None = None
+    crater_density_per_km2: within(CRATER_DENSITY_RANGE, float) | None = None
+    detail_cell_size_m: within(DETAIL_CELL_RANGE, float) | None = None
+    dem_read: Literal[DEM_READS] = "auto"
+
+    @model_validator(mode="after")
+    def _valid_detail(self) -> TerrainConfig:
+        from landsight.scenes.detail import SubDemDetail
+
+        try:
+            SubDemDetail(self.rock_abundance, self.crater_density_per_km2,
+                         self.detail_cell_size_m)
+            if self.detail_cell_size_m is not None and self.dem is None:
+                raise InputError("detail_cell_size_m", "refines a real DEM (terrain.dem) "
+                                 "only; a procedural terrain's cell is cell_size_m")
+        except InputError as exc:  # the formatter below names the key: terrain.<field>
+            raise InputError(exc.field.removeprefix("terrain."), exc.message) from None
+        return self
 
 
 class LanderConfig(Strict):
@@ -100,14 +132,33 @@ class LanderConfig(Strict):
         return LanderSpec(**fields)
 
 
+class SurfaceConfig(Strict):
+    """The terrain surface beyond its reflectance model (``sensors.camera``).
+
+    ``normals``: shading normals, "smooth" (interpolated vertex normals of the DEM,
+    default) or "faceted" (flat triangles); ranges, shadows and ground truth are the same
+    for both. ``albedo_map``: a one-band raster of albedo in [0, 1] in the DEM's CRS
+    (:mod:`landsight.scenes.albedo_map`; relative paths resolve against the study file's
+    folder); cells it does not cover take the scalar albedo (``sensors.camera.albedo``,
+    or the preset's).
+    """
+
+    normals: Literal[SHADING_NORMALS] = "smooth"
+    albedo_map: str | None = None
+
+
 class SunConfig(Strict):
+    """The sun. ``irradiance_w_m2`` and ``distance_au`` left out (None) come from the body
+    (:mod:`landsight.studies.body_defaults`): the mean distance and the published mean
+    irradiance, or ``TSI / d^2`` where only the distance is given."""
+
     elevation_deg: Annotated[float, Field(gt=0, le=90)] = 30.0
     azimuth_deg: Annotated[float, Field(ge=0, lt=360)] = 135.0
-    irradiance_w_m2: PositiveFloat = 586.2
+    irradiance_w_m2: PositiveFloat | None = None
     sky_fraction: Annotated[float, Field(ge=0, lt=1)] = 0.0
     # solar disc (renderers.sun_disc): penumbrae and the shadow_fraction truth
     disc: bool = False
-    distance_au: Annotated[float, Field(gt=0, le=100)] = 1.524
+    distance_au: Annotated[float, Field(gt=0, le=100)] | None = None
 
 
 class SpacecraftConfig(Strict):
@@ -261,7 +312,12 @@ class StudyConfig(Strict):
     #: Largest number of samples the sweep may expand to (a guard against typos such as
     #: a step of 1e-3 over 1e12).
     max_samples: Annotated[int, Field(ge=1, le=10**9)] = 1_000_000
+    #: The body the terrain lies on (scenes.body.BODIES): it sets the sun's distance and
+    #: irradiance and the camera's default reflectance; None: from the DEM's CRS radius,
+    #: else mars (:mod:`landsight.studies.body_defaults`).
+    body: Literal[BODY_NAMES] | None = None
     sun: SunConfig = SunConfig()
+    surface: SurfaceConfig = SurfaceConfig()
     #: What ``spacecraft.x_m, y_m`` and ``site.target_x_m, target_y_m`` are measured
     #: from: the terrain's centre ("terrain", default: a real DEM in projected
     #: coordinates works as is) or the world origin of the terrain's CRS ("world").
@@ -327,7 +383,8 @@ def parse_study(data: dict) -> StudyConfig:
 
 
 def load_study(path: str | Path) -> StudyConfig:
-    """Read and validate a study TOML file; relative DEM paths resolve against its folder."""
+    """Read and validate a study TOML file; relative DEM (``terrain.dem``) and albedo-map
+    (``surface.albedo_map``) paths resolve against its folder."""
     path = Path(path)
     if not path.is_file():
         raise InputError(str(path), "study file does not exist")
@@ -338,17 +395,25 @@ def load_study(path: str | Path) -> StudyConfig:
     dem = data.get("terrain", {}).get("dem") if isinstance(data.get("terrain"), dict) else None
     if isinstance(dem, str) and not Path(dem).is_absolute():
         data["terrain"]["dem"] = str((path.parent / dem).resolve())
+    surface = data.get("surface")
+    amap = surface.get("albedo_map") if isinstance(surface, dict) else None
+    if isinstance(amap, str) and not Path(amap).is_absolute():
+        surface["albedo_map"] = str((path.parent / amap).resolve())
     sweep = data.get("sweep")
-    if isinstance(sweep, dict) and isinstance(sweep.get("terrain.dem"), list):
-        sweep["terrain.dem"] = [str((path.parent / v).resolve()) if isinstance(v, str)
-                                and not Path(v).is_absolute() else v
-                                for v in sweep["terrain.dem"]]
+    for key in ("terrain.dem", "surface.albedo_map"):
+        if isinstance(sweep, dict) and isinstance(sweep.get(key), list):
+            sweep[key] = [str((path.parent / v).resolve()) if isinstance(v, str)
+                          and not Path(v).is_absolute() else v for v in sweep[key]]
     lander = data.get("lander")
     preset = lander.get("preset") if isinstance(lander, dict) else None
     if isinstance(preset, str) and preset.endswith(".toml") and not Path(preset).is_absolute():
         lander["preset"] = str((path.parent / preset).resolve())
     study = parse_study(data)
     check_dem_paths(study)
+    spec = study.sweep.get("surface.albedo_map")
+    for amap in [study.surface.albedo_map] + (spec if isinstance(spec, list) else []):
+        if isinstance(amap, str) and not Path(amap).is_file():
+            raise InputError("surface.albedo_map", f"file does not exist: {amap}")
     return study
 
 

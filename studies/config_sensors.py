@@ -17,6 +17,7 @@ from landsight.renderers.camera import MAX_DEPTH_RANGE, SPP_RANGE
 from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE
 from landsight.renderers.lidar import DIVERGENCE_MRAD_RANGE, LidarModel
 from landsight.renderers.radar import BEAMWIDTH_DEG_RANGE, RadarModel
+from landsight.scenes.body import surface_choice
 from landsight.scenes.surface import REFLECTANCE_MODELS
 from landsight.studies.config_types import Angle, Finite, Strict, default_of, within
 
@@ -44,8 +45,9 @@ class CameraConfig(Strict):
     window_m: Annotated[float, Field(gt=0)] | None = None
     mount: MountConfig = MountConfig()
     # radiometric fidelity (renderers.regolith / noise / exposure / optics); the defaults
-    # reproduce the noise-free Lambertian camera
-    reflectance: Literal[REFLECTANCE_MODELS] = "lambert"
+    # reproduce the noise-free camera; reflectance None: the body's model, or the model of
+    # the regolith_preset's body (studies.body_defaults)
+    reflectance: Literal[REFLECTANCE_MODELS] | None = None
     reflectance_params: dict[str, float | str] = {}
     regolith_preset: Literal["moon", "mars"] | None = None
     preset_albedo: bool = True  # with a preset: its albedo (true) or `albedo` (false)
@@ -75,8 +77,13 @@ class CameraConfig(Strict):
         # fails (an unknown name used to be accepted and ignored)
         from landsight.renderers.regolith import make_surface
 
+        # without a model the preset's body names it; with neither, the study's body does
+        # (checked when the body is known, studies.body_defaults)
+        reflectance, _ = surface_choice(self.reflectance, self.regolith_preset, None)
+        if reflectance is None:
+            return self
         try:
-            make_surface(self.reflectance, None if (self.regolith_preset and self.preset_albedo)
+            make_surface(reflectance, None if (self.regolith_preset and self.preset_albedo)
                          else self.albedo, self.reflectance_params, self.regolith_preset)
         except InputError as exc:
             raise InputError(exc.field if exc.field in ("albedo", "regolith_preset")

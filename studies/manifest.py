@@ -3,7 +3,8 @@
 A row of ``manifest.csv`` holds the sample's id, status, ``seed``, ``replicate`` (0 for
 a study without replicates) and ``folder`` (relative to the study), every resolved
 parameter of its config as ``param.<dotted key>`` (the swept values as the sweep wrote
-them, lists of names as ``"camera+lidar+radar"``), and every metric of its record with
+them, lists of names as ``"camera+lidar+radar"``, an empty table as ``{}``; a failed
+sample's too, from its ``failed.json``), and every metric of its record with
 the confusion matrices as one integer column per cell,
 ``<map>.confusion.<true class>.<predicted class>``.
 """
@@ -18,11 +19,14 @@ from landsight.studies.store import MANIFEST_FILE, StudyStore, atomic_write_byte
 
 
 def flatten(d: dict, prefix: str = "") -> dict:
-    """Nested dicts to one level with dotted keys; lists are kept as JSON-like strings."""
+    """Nested dicts to one level with dotted keys; lists are kept as JSON-like strings,
+    an empty dict as ``"{}"`` (so that its key still has a column)."""
     out = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
-        if isinstance(v, dict):
+        if isinstance(v, dict) and not v:
+            out[key] = "{}"
+        elif isinstance(v, dict):
             out.update(flatten(v, f"{key}."))
         elif isinstance(v, list | tuple):
             out[key] = "+".join(map(str, v)) if all(isinstance(x, str) for x in v) else str(v)
@@ -81,7 +85,8 @@ def manifest_rows(store: StudyStore) -> list[dict]:
         row = {"sample_id": fail["sample_id"], "status": "failed", "seed": fail.get("seed"),
                "replicate": int(fail.get("replicate", overrides.get("replicate", 0))),
                "folder": _folder(store, fail["sample_id"]), "error": fail["error"]}
-        row.update(flatten(overrides, "param."))
+        # failed.json of older runs holds the overrides only
+        row.update(_params(overrides, fail.get("config", {})))
         rows.append(row)
     return rows
 
@@ -113,7 +118,8 @@ finished when its `record.json` exists.
 - `manifest.csv`: one row per sample: `sample_id`, `status` (done / failed),
   `seed`, `replicate` (0-based; 0 without `[sweep] replicates`), `folder` (the
   sample's folder, relative to the study), `param.*` (every resolved parameter of the
-  sample's config, the swept ones first; lists of names as `camera+lidar+radar`),
+  sample's config, the swept ones first; lists of names as `camera+lidar+radar`, an
+  empty table as `{}`; failed samples too),
   metrics (confusion matrices as integer columns `<map>.confusion.<true>.<predicted>`,
   classes UNSAFE, VERY-RISKY, RISKY, SAFE), timing, Mitsuba variant.
   `pandas.read_csv("manifest.csv")`.
@@ -122,11 +128,25 @@ finished when its `record.json` exists.
   - `failed.json`: the error and traceback, when the sample raised.
   - `camera.exr`: camera frame. Channels `R`, `G`, `B` (linear radiance,
     W m^-2 sr^-1), `DN` (sensor counts), `range` (m, Euclidean from the camera
-    centre), `P.X`, `P.Y`, `P.Z` (hit point), `N.X`, `N.Y`, `N.Z` (surface normal),
-    `incidence_deg`, `shadow` (1 = hit point cannot see the sun), `label`
-    (ground-truth label id). `camera.png`: preview.
+    centre), `P.X`, `P.Y`, `P.Z` (hit point in the scene frame, m; world = P +
+    `scene_frame_offset_m` of the header), `N.X`, `N.Y`, `N.Z` (surface normal, world
+    axes), `incidence_deg`, `shadow` (1 = hit point cannot see the sun), `label`
+    (ground-truth label id), `valid` (1 = the pixel saw terrain), `truth_safe` (1 = the
+    lander centred on the pixel's hit point is truly safe, 0 unsafe, NaN = no terrain,
+    off the truth grid or truth UNKNOWN) and `truth_hazard` (graded truth there, 0..255,
+    255 = safe; NaN likewise): the truth in image space, no reprojection needed.
+    Typed header attributes (any OpenEXR reader): `K` (3x3, pixels; pixel (row, col)
+    centre at u = col + 0.5, v = row + 0.5), `image_size_px` (W, H), `camera_to_world`
+    (4x4, OpenCV camera: x right, y down, z forward; world = east-north-up metres in the
+    DEM's CRS), `camera_to_world_opengl` (x right, y up, z backward, as OpenGL/Blender),
+    `quaternion_wxyz` (rotation of `camera_to_world`, scalar first, w >= 0), `sun_world`
+    and `sun_camera` (unit vector toward the sun), `scene_frame_offset_m`, `crs` and
+    `crs_wkt` (empty for procedural terrain), `body`, `seed`, `spp`.
+  - `camera.json`: the same fields as JSON (float64), plus `channels` and `image`.
+    `camera.png`: preview.
   - `lidar.exr`, `radar.exr`: range scans, one pixel per beam. Channels `range`
-    (m), `valid` (1 = return), `P.X`, `P.Y`, `P.Z` (return point), `intensity`.
+    (m), `valid` (1 = return), `P.X`, `P.Y`, `P.Z` (return point, m; world = P +
+    `points_offset_m` of the header), `intensity`.
   - `lidar_elevation.tif`, `radar_elevation.tif`: elevation maps (GeoTIFF,
     nodata = UNKNOWN).
   - `camera_hazard.exr`, `lidar_hazard.exr`, `radar_hazard.exr`: T-hazard maps.

@@ -138,10 +138,14 @@ def read_hazard_map(path: str | os.PathLike, value_channel: str | None = None) -
                      metadata=meta.get("metadata", {}))
 
 
-def write_hazard_png(path: str | os.PathLike, hazard: HazardMap) -> Path:
+def write_hazard_png(path: str | os.PathLike, hazard: HazardMap,
+                     title: str = "T-hazard") -> Path:
     """Write :meth:`landsight.hazard.maps.HazardMap.preview` (paper gray scale, UNKNOWN dim
-    red) as PNG."""
-    return write_png(path, hazard.preview())
+    red) as PNG, enlarged by a whole factor where small, above its colour bar
+    (:func:`landsight.studies.figures.colour_bar.with_colour_bar`)."""
+    from landsight.studies.figures.colour_bar import with_colour_bar
+
+    return write_png(path, with_colour_bar(hazard.preview(), title))
 
 
 # --- fused maps -----------------------------------------------------------------------------

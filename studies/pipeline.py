@@ -45,10 +45,13 @@ def sample_seed(study_seed: int, overrides: dict) -> int:
 def in_world_coordinates(config: StudyConfig, terrain: Terrain) -> StudyConfig:
     """``config`` with the spacecraft position and the site target in world metres: with
     ``coordinates = "terrain"`` they are offsets from the terrain's centre (0 for a
-    procedural terrain, which is centred on the world origin)."""
+    procedural terrain, which is centred on the world origin; the whole DEM's centre for
+    a window of a large DEM, :func:`landsight.scenes.dem_window.terrain_site`)."""
+    from landsight.scenes.dem_window import terrain_site
+
     if config.coordinates == "world":
         return config
-    cx, cy = terrain.grid.center_m
+    cx, cy = terrain_site(terrain).center_m
     sc = config.spacecraft.model_copy(update={"x_m": config.spacecraft.x_m + cx,
                                               "y_m": config.spacecraft.y_m + cy})
     site = config.site.model_copy(update={"target_x_m": config.site.target_x_m + cx,

@@ -63,7 +63,8 @@ def provenance(variant: str | None = None) -> dict:
 
 def input_file_digests(study) -> dict[str, str]:
     """SHA-256 of the shipped rule bases, certainty rules and lander presets, and of every
-    ``.toml`` path the config or its sweep names (``rules.*``, ``lander.preset``).
+    ``.toml`` path the config or its sweep names (``rules.*``, ``lander.preset``), and of
+    the albedo map (``surface.albedo_map``, also where swept), keyed by its path.
 
     ``study`` is a :class:`landsight.studies.config.StudyConfig` (not imported here: the
     config imports this module for its hash)."""
@@ -77,6 +78,10 @@ def input_file_digests(study) -> dict[str, str]:
         if key.startswith(("rules.", "lander.")) and isinstance(spec, list):
             named += [v for v in spec if isinstance(v, str)]
     paths |= {Path(v) for v in named if isinstance(v, str) and v.endswith(".toml")}
+    # the albedo map (surface.albedo_map, also swept): a changed raster is a changed study
+    swept = study.sweep.get("surface.albedo_map")
+    albedo_maps = [study.surface.albedo_map] + (swept if isinstance(swept, list) else [])
+    paths |= {Path(v) for v in albedo_maps if isinstance(v, str)}
     shipped = (RULES_DIR, CERTAINTY_DIR, LANDERS_DIR)
     out = {}
     for p in sorted(paths, key=str):

@@ -65,7 +65,7 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
         ``{"sample_id", "status": "done"|"skipped"|"failed", "seconds", "error"?}``
     """
     from landsight.renderers.backend import set_variant
-    from landsight.studies.pipeline import run_sample
+    from landsight.studies.pipeline import run_sample, sample_seed
 
     sample = Sample.model_validate(sample_doc)
     store = StudyStore(out_dir)
@@ -92,7 +92,10 @@ def execute_sample(sample_doc: dict, out_dir: str, variant: str | None = None,
     except Exception as exc:  # a failed sample must not stop the study
         seconds = time.perf_counter() - t0
         atomic_write_json(sdir / FAILED_FILE, {
-            "sample_id": sid, "overrides": sample.overrides, "error": f"{type(exc).__name__}: "
+            "sample_id": sid, "overrides": sample.overrides,
+            "seed": sample_seed(sample.config.seed, sample.overrides),
+            "replicate": sample.replicate, "config": sample.config.model_dump(mode="json"),
+            "error": f"{type(exc).__name__}: "
             f"{exc}", "traceback": traceback.format_exc(), "seconds": seconds})
         return {"sample_id": sid, "status": "failed", "seconds": seconds,
                 "error": f"{type(exc).__name__}: {exc}"}
@@ -136,8 +139,10 @@ def _make_client(scheduler: str | None, workers: int | None, n_tasks: int):
     n = workers or os.cpu_count() or 1
     n = max(1, min(n, n_tasks))
     with local_worker_environment():
+        # ":0": the dashboard on a free port; None still tried 8787 and, where it was
+        # taken, Dask warned "Port 8787 is already in use" into the user's terminal
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)
+                               dashboard_address=":0", silence_logs=40)
     return Client(cluster), cluster
 
 

@@ -9,6 +9,7 @@ function here (or in a module of its own, registered here) plus its config secti
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,14 +81,16 @@ def _sun_context(config: StudyConfig) -> dict:
 def _check_sees_terrain(name: str, config: StudyConfig, ts, sc_pose: Pose, pose: Pose,
                         fov_x_deg: float, fov_y_deg: float) -> None:
     """One line, before any rendering, when a sensor's footprint misses the terrain."""
+    from landsight.scenes.dem_window import terrain_site
     from landsight.scenes.footprint import check_footprint_on_terrain
 
     ground_z = sc_pose.z_m - config.spacecraft.altitude_m  # the median terrain height
     check_footprint_on_terrain(name, pose, fov_x_deg, fov_y_deg, ground_z,
-                               ts.terrain.grid.bounds)
+                               terrain_site(ts.terrain).bounds)
 
 
-def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander):
+def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lander,
+            truth=None):
     from landsight.fusion.certainty import rule_set_name
     from landsight.fusion.sensors import SensorMapInput
     from landsight.hazard.thazard import camera_hazard
@@ -104,6 +107,10 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
     frame = render_frame(ts, cam, pose, sensor=build.sensor(cc),
                          settings=build.render_settings(cc, seed), noise=build.noise(cc),
                          optics=build.optics(cc, seed), exposure=build.exposure(cc))
+    if truth is not None:  # truth_safe / truth_hazard in image space, for image models
+        from landsight.studies.frame_truth import frame_with_truth
+
+        frame = frame_with_truth(frame, truth)
     write_frame(frame, sdir / "camera.exr", compression=config.output.exr_compression)
     write_preview_png(frame, sdir / "camera.png")
     # eq. 1 window: the lander footprint in pixels at the on-board altitude (nadir GSD)
@@ -121,6 +128,9 @@ def _camera(config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: Path, lande
         if exc.field in key:
             raise InputError(key[exc.field], exc.message) from None
         raise
+    # the altitude travels with the map, so that `landsight fuse` takes it on its own
+    hz = dataclasses.replace(hz, metadata={**hz.metadata,
+                                           "altitude_m": config.spacecraft.altitude_m})
     write_hazard_map(sdir / "camera_hazard.exr", hz, compression=config.output.exr_compression)
     inp = SensorMapInput("camera", hz, pose=sc_pose, mount=mount,
                          altitude_m=config.spacecraft.altitude_m,
@@ -201,7 +211,8 @@ def _active(name: str, config: StudyConfig, ts, sc_pose: Pose, seed: int, sdir: 
     hz = type(hz)(value=hz.value, unknown=hz.unknown, grid=hz.grid, sensor=name,
                   layers={**hz.layers, "elevation_m": np.where(emap.unknown, np.nan,
                                                                emap.elevation_m)},
-                  metadata={**hz.metadata, "coverage": scan.coverage})
+                  metadata={**hz.metadata, "coverage": scan.coverage,
+                            "altitude_m": config.spacecraft.altitude_m})
     write_hazard_map(sdir / f"{name}_hazard.exr", hz, compression=config.output.exr_compression)
     intr = SensorIntrinsics(fov_x, model.rows, model.cols)
     return SensorMapInput(name, hz, pose=sc_pose, intrinsics=intr, mount=mount,
@@ -221,8 +232,9 @@ class Sensed:
 
 def sense_camera(config: StudyConfig, world: World, sc_pose: Pose, seed: int,
                  out: Path) -> Sensed:
-    """Render the camera frame and its T-hazard map (image space)."""
-    inp, frame = _camera(config, world.scene, sc_pose, seed, out, world.lander)
+    """Render the camera frame (with the world's truth in image space, ``truth_safe`` and
+    ``truth_hazard``) and its T-hazard map (image space)."""
+    inp, frame = _camera(config, world.scene, sc_pose, seed, out, world.lander, world.truth)
     return Sensed(inp, frame)
 
 

@@ -51,9 +51,13 @@ def _shadow_on_grid(frame, grid: GeoGrid) -> np.ndarray:
 
 
 def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
-    """Spacecraft above the terrain's median elevation, with optional attitude jitter."""
+    """Spacecraft above the terrain's median elevation (the whole DEM's for a window of a
+    large DEM, :func:`landsight.scenes.dem_window.terrain_site`), with optional attitude
+    jitter."""
+    from landsight.scenes.dem_window import terrain_site
+
     sc = config.spacecraft
-    ground_z = float(np.median(terrain.elevation_m[terrain.valid_mask]))
+    ground_z = terrain_site(terrain).reference_elevation_m
     jitter = np.zeros(3)
     if sc.attitude_jitter_deg > 0:
         jitter = rng_stream(seed, "spacecraft.attitude_jitter").normal(

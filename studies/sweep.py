@@ -15,6 +15,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from landsight.core.errors import InputError
+from landsight.studies.body_defaults import resolve_study
 from landsight.studies.config import REPLICATES_KEY, RangeSpec, StudyConfig
 from landsight.studies.provenance import config_hash
 from landsight.studies.validation import format_validation_error
@@ -100,9 +101,13 @@ class Sweep(Sequence):
         d["sweep"] = {}
         try:
             cfg = StudyConfig.model_validate(d)
+            # the values left to the body, filled in: each record shows what it used
+            cfg = resolve_study(cfg)
         except ValidationError as exc:
             err = format_validation_error(exc, StudyConfig)
             raise InputError(f"sweep: {err.field}", err.message) from None
+        except InputError as exc:
+            raise InputError(f"sweep: {exc.field}", exc.message) from None
         return Sample(index=index, sample_id=_sample_id(index, overrides),
                       overrides=overrides, config=cfg,
                       replicate=int(overrides.get(REPLICATE_KEY, 0)))
@@ -131,12 +136,14 @@ def expand_sweep(study: StudyConfig) -> Sweep:
     Raises
     ------
     InputError
-        A sweep key that is not in the schema, a value out of range (every sample of a
-        sweep up to ``EAGER_VALIDATION_SAMPLES``; beyond, every value of every key once),
+        A sweep key that is not in the schema, a value out of range (also the body's,
+        :mod:`landsight.studies.body_defaults`; every sample of a sweep up to
+        ``EAGER_VALIDATION_SAMPLES``; beyond, every value of every key once),
         more samples than ``max_samples``, or a sweep that expands to zero samples.
     """
     # replicates are the last (fastest) dimension, named "replicate" in the overrides;
     # one replicate adds nothing, so the ids of a study without replicates stay as they were
+    resolve_study(study)  # the base config's own body errors, named without "sweep:"
     n_replicates = study.sweep.get(REPLICATES_KEY, 1)
     specs = {k: v for k, v in study.sweep.items() if k != REPLICATES_KEY}
     if n_replicates > 1:

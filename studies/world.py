@@ -5,7 +5,8 @@ Samples of a sweep over sun, altitude, sensors or rules share one world: buildin
 BVH and the ground truth once instead of per sample is most of a small sample's time.
 The cache is keyed by :class:`WorldConfig`, the part of the study config the world
 depends on (the sun's direction is not: :meth:`landsight.renderers.scene.TerrainScene.set_sun`
-moves it in place).
+moves it in place), and, for a large DEM read by window, by the window the sample's
+sensors see (:mod:`landsight.studies.windowing`, which says when samples share one).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pydantic import BaseModel, ConfigDict
 
 from landsight.scenes.terrain import Terrain
 from landsight.studies import build
+from landsight.studies.body_defaults import resolve_study
 from landsight.studies.config import LanderConfig, StudyConfig, SunConfig, TerrainConfig
 
 if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not on import
@@ -29,7 +31,9 @@ if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not o
 class WorldConfig(BaseModel):
     """The part of a study config that the world depends on (compared by value).
 
-    The sun keeps its disc, distance, irradiance and sky; its direction is left out.
+    The sun keeps its disc, distance, irradiance and sky; its direction is left out. The
+    config is resolved for its body first (:func:`landsight.studies.body_defaults.
+    resolve_study`), so the body's irradiance, distance and surface are part of the key.
     """
 
     model_config = ConfigDict(frozen=True)
@@ -37,18 +41,22 @@ class WorldConfig(BaseModel):
     terrain: TerrainConfig
     lander: LanderConfig
     truth: str
+    body: str
     sun: SunConfig
     surface: dict
 
     @classmethod
     def of(cls, config: StudyConfig) -> WorldConfig:
+        config = resolve_study(config)
         cc = config.sensors.camera
         surface = {k: getattr(cc, k) for k in ("reflectance", "reflectance_params",
                                                 "regolith_preset", "preset_albedo", "albedo")}
+        # the mesh's shading normals and the albedo map (the study's surface section)
+        surface["section"] = config.surface.model_dump(mode="json")
         # a fixed direction: any sun direction gives the same world
         sun = config.sun.model_copy(update={"elevation_deg": 90.0, "azimuth_deg": 0.0})
-        return cls(terrain=config.terrain, lander=config.lander, truth=config.truth, sun=sun,
-                   surface=surface)
+        return cls(terrain=config.terrain, lander=config.lander, truth=config.truth,
+                   body=config.body, sun=sun, surface=surface)
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,20 +69,25 @@ class World:
     truth: TruthMaps
 
 
-def build_world(config: StudyConfig) -> World:
-    """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample."""
+def build_world(config: StudyConfig, window=None) -> World:
+    """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample;
+    ``window`` (a :class:`landsight.scenes.dem_window.DemWindow`): the part of a large DEM
+    to read, its skirt in the scene (the truth is the window's only)."""
     from landsight.hazard.truth import ground_truth
     from landsight.renderers.scene import build_scene
 
-    terrain = build.terrain(config.terrain)
+    config = resolve_study(config)
+    terrain = build.terrain(config.terrain, window=window)
     lander = config.lander.spec()
-    ts = build_scene(terrain, build.sun(config.sun), build.surface(config.sensors.camera))
+    ts = build_scene(terrain, build.sun(config.sun, config.body),
+                     build.surface(config.sensors.camera, config.surface, terrain),
+                     skirt=None if window is None else window.skirt)
     return World(terrain=terrain, scene=ts, lander=lander,
                  truth=ground_truth(terrain, lander, model=config.truth))
 
 
 class WorldMemo(threading.local):
-    """The last few worlds built by this thread, by :class:`WorldConfig`.
+    """The last few worlds built by this thread, by :class:`WorldConfig` and window.
 
     Thread-local, because a world's scene is changed in place (the sun), and bounded,
     because a world holds a whole scene.
@@ -82,17 +95,21 @@ class WorldMemo(threading.local):
 
     def __init__(self, size: int = 2) -> None:
         self.size = size
-        self.items: list[tuple[WorldConfig, World]] = []
+        self.items: list[tuple[tuple, World]] = []  # ((WorldConfig, window key), world)
 
     def get(self, config: StudyConfig) -> World:
-        key = WorldConfig.of(config)
+        from landsight.studies.windowing import study_window
+
+        config = resolve_study(config)
+        window = study_window(config)
+        key = (WorldConfig.of(config), None if window is None else window.key)
         hit = next((i for i, (k, _) in enumerate(self.items) if k == key), None)
         if hit is None:
-            world = build_world(config)
+            world = build_world(config, window)
             del self.items[: max(0, len(self.items) - self.size + 1)]
         else:
             world = self.items.pop(hit)[1]
-            world.scene.set_sun(build.sun(config.sun))
+            world.scene.set_sun(build.sun(config.sun, config.body))
         self.items.append((key, world))
         return world
 

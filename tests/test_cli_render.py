@@ -30,7 +30,7 @@ def test_render_writes_exactly_exr_and_png(variant, tmp_path, capsys):
     rc = main(["render", "--terrain", "rockfield", *SMALL, "--sun-elevation", "25",
                "--sun-azimuth", "300", "--seed", "4", "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
-    assert sorted(p.name for p in out.iterdir()) == ["camera.exr", "camera.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["camera.exr", "camera.json", "camera.png"]
     frame = read_frame(out / "camera.exr")
     assert frame.shape == (24, 24) and frame.valid.all()  # default altitude: all terrain
     meta = frame.metadata
@@ -78,9 +78,8 @@ def test_demo_names_its_folder_on_the_last_line(variant, tmp_path, capsys, monke
     folder = Path(last)
     assert folder.is_dir() and folder.parent == tmp_path.resolve()
     names = sorted(p.name for p in folder.iterdir())
-    assert names == ["camera_sun10.exr", "camera_sun10.png", "camera_sun30.exr",
-                     "camera_sun30.png", "camera_sun60.exr", "camera_sun60.png",
-                     "contact_sheet.png"]
+    assert names == [f"camera_sun{e}.{x}" for e in ("10", "30", "60")
+                     for x in ("exr", "json", "png")] + ["contact_sheet.png"]
     sheet = cv2.imread(str(folder / "contact_sheet.png"))
     assert sheet is not None and sheet.shape[0] > 300
 

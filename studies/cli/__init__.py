@@ -44,10 +44,21 @@ def build_parser() -> argparse.ArgumentParser:
                              "works here: cuda_ad_rgb, llvm_ad_rgb, scalar_rgb)")
     parser.add_argument("--threads", type=int, default=None,
                         help="render/ray-cast worker threads (default: all cores)")
+    _add_verbosity(parser, argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(f"landsight.studies.cli.{name}").register(sub)
+    for command in sub.choices.values():  # also after the command: landsight run -v ...
+        _add_verbosity(command, argparse.SUPPRESS)
     return parser
+
+
+def _add_verbosity(parser: argparse.ArgumentParser, default) -> None:
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("-v", "--verbose", action="count", default=default,
+                   help="more diagnostics on stderr (-vv: debug, and Dask's logs)")
+    g.add_argument("-q", "--quiet", action="store_true", default=default,
+                   help="errors only: no warnings, no progress bars")
 
 
 def _check_threads(args) -> None:
@@ -69,6 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from landsight.studies.cli.logs import session
+
+    verbosity = -1 if getattr(args, "quiet", False) else getattr(args, "verbose", 0)
+    with session(verbosity, args.command):
+        return _dispatch(args)
+
+
+def _dispatch(args) -> int:
     try:
         _check_threads(args)
         return int(args.func(args) or 0)

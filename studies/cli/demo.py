@@ -18,12 +18,14 @@ import sys
 import time
 from pathlib import Path
 
+from landsight.studies.cli.logs import progress_enabled
 from landsight.studies.cli.render import (
     add_scene_options,
     camera_pose,
     check_out_dir,
     load_terrain,
     parse_request,
+    scene_surface,
     setup_backend,
     write_outputs,
 )
@@ -82,7 +84,7 @@ def _run(args: argparse.Namespace) -> int:
     req = reqs[0]
     steps = ["terrain", "scene"] + [f"sun {el:g} deg" for el in DEMO_ELEVATIONS_DEG] + ["sheet"]
     bar = tqdm(total=len(steps), desc="landsight demo", unit="step", file=sys.stderr,
-               disable=args.no_progress)
+               disable=args.no_progress or not progress_enabled())
     bar.set_postfix_str(steps[0])
     terrain = load_terrain(req)
     pose = camera_pose(req, terrain)
@@ -92,7 +94,7 @@ def _run(args: argparse.Namespace) -> int:
 
     bar.update()
     bar.set_postfix_str(steps[1])
-    tscene = build_scene(terrain, req.sun, req.surface)
+    tscene = build_scene(terrain, req.sun, scene_surface(req, terrain))
     bar.update()
     frames = []
     for r, step in zip(reqs, steps[2:-1], strict=True):

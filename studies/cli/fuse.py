@@ -13,6 +13,11 @@ in their metadata). An image-space map is projected onto the ground plane the ac
 sensors measured (median of their ``elevation_m`` layers), or else
 ``sensor_pose.z_m - altitude``.
 
+A study sample's folder (``samples/<id>/``, with its ``record.json``) fuses as it is:
+the sample's altitude, sun, certainty rule family and fusion settings (eq. 5 form,
+placement, resampling, common cell size) fill what the options and the maps' headers
+leave open, so that it reproduces the sample's own ``fused.exr``.
+
 Certainty rules: ``--certainty-rules paper`` (the paper's altitude rules, one set per
 sensor) or ``sun-aware`` (the camera's set depends on ``--sun-elevation`` and the local
 incidence: a layer ``incidence_deg`` of the camera map where it has one, else computed
@@ -53,8 +58,8 @@ def register(subparsers) -> None:
     p.add_argument("--altitude", default=None, metavar="M",
                    help="spacecraft distance to the surface, metres, > 0 (default: each map's "
                         "metadata altitude_m)")
-    p.add_argument("--certainty-rules", default="paper", choices=("paper", "sun-aware"),
-                   help="certainty rule family (default paper)")
+    p.add_argument("--certainty-rules", default=None, choices=("paper", "sun-aware"),
+                   help="certainty rule family (default: the study sample's, else paper)")
     p.add_argument("--sun-elevation", default=None, metavar="DEG",
                    help="sun elevation, degrees in (0, 90] (needed by sun-aware)")
     p.add_argument("--sun-azimuth", default=None, metavar="DEG",
@@ -63,11 +68,11 @@ def register(subparsers) -> None:
                         "used by sun-aware)")
     p.add_argument("--sensor-rules", action="append", default=[], metavar="NAME=PATH",
                    help="certainty rules TOML of a sensor (repeatable)")
-    p.add_argument("--form", default="literal", choices=("literal", "general"),
+    p.add_argument("--form", default=None, choices=("literal", "general"),
                    help="eq. 5: set of largest degree (literal, default) or every set")
-    p.add_argument("--placement", default="general", choices=("general", "nadir"),
+    p.add_argument("--placement", default=None, choices=("general", "nadir"),
                    help="data transformation: full pose (default) or the paper's eqs. 2-4")
-    p.add_argument("--resample", default="nearest", choices=("nearest", "area"),
+    p.add_argument("--resample", default=None, choices=("nearest", "area"),
                    help="resampling onto the common grid (default nearest)")
     p.add_argument("--allow-disjoint", action="store_true",
                    help="fuse ground maps that share no ground (default: exit 2, the common "
@@ -92,6 +97,30 @@ def find_maps(dirs) -> list[Path]:
             if "grid" in meta and meta.get("sensor", "") not in SKIPPED_SENSORS:
                 found.append(f)
     return found
+
+
+def sample_settings(dirs) -> dict:
+    """What a study sample's ``record.json`` (in one of ``dirs``) says about the frame:
+    ``altitude_m``, ``sun_elevation_deg``, ``sun_azimuth_deg``, ``certainty_rules``, and
+    the fusion's ``form``, ``placement``, ``resample`` and ``grid_cell_size`` (empty where
+    no folder is a sample's)."""
+    from landsight.studies.store import read_json
+
+    for d in dirs:
+        record = Path(d) / "record.json"
+        if not record.is_file():
+            continue
+        config = read_json(record).get("config", {})
+        craft, sun = config.get("spacecraft", {}), config.get("sun", {})
+        fusion, rules = config.get("fusion", {}), config.get("rules", {})
+        found = {"altitude_m": craft.get("altitude_m"),
+                 "sun_elevation_deg": sun.get("elevation_deg"),
+                 "sun_azimuth_deg": sun.get("azimuth_deg"),
+                 "certainty_rules": rules.get("certainty"), "form": rules.get("fusion_form"),
+                 "placement": fusion.get("placement"), "resample": fusion.get("resample"),
+                 "grid_cell_size": fusion.get("cell_size_m")}
+        return {k: v for k, v in found.items() if v is not None}
+    return {}
 
 
 def _sensor_rules(items) -> dict:
@@ -132,6 +161,17 @@ def run(args) -> int:
         write_fused_png,
     )
 
+    # a study sample's folder: its record fills what the options and the maps leave open
+    sample = sample_settings(args.dirs)
+    for key, default in (("certainty_rules", "paper"), ("form", "literal"),
+                         ("placement", "general"), ("resample", "nearest"),
+                         ("grid_cell_size", None)):
+        if getattr(args, key) is None:
+            setattr(args, key, sample.get(key, default))
+    if args.sun_elevation is None and "sun_elevation_deg" in sample:
+        args.sun_elevation = sample["sun_elevation_deg"]
+        if args.sun_azimuth is None:
+            args.sun_azimuth = sample.get("sun_azimuth_deg")
     # the values a study also has are checked by its sections, with the same ranges
     altitude = (None if args.altitude is None else fill(
         SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude)}).altitude_m)
@@ -162,10 +202,16 @@ def run(args) -> int:
         crs = crs or meta.get("crs_wkt") or None
         if any(s.name == hm.sensor for s in sensors):
             raise InputError(str(f), f"a second map of sensor {hm.sensor!r}")
-        alt = altitude if altitude is not None else meta.get("altitude_m")
+        alt = altitude if altitude is not None else meta.get("altitude_m",
+                                                             sample.get("altitude_m"))
         if alt is None:
-            raise InputError("--altitude", f"required: {f} has no altitude_m in its metadata")
+            raise InputError("--altitude", f"required: {f} has no altitude_m in its metadata "
+                                           "(landsight hazard --altitude records it)")
         alt = fill(SpacecraftConfig, {"altitude_m": ("--altitude", alt)}).altitude_m
+        if hm.sensor == "dem" and "dem" not in extra_rules:
+            raise InputError(str(f), "is a DEM's T-hazard map without a sensor: make it with "
+                                     "landsight hazard --sensor lidar|radar|camera --altitude "
+                                     "M (or give --sensor-rules dem=PATH)")
         rules = extra_rules.get(hm.sensor, rule_set_name(hm.sensor, args.certainty_rules))
         context = ({"sun_elevation_deg": sun, "sun_azimuth_deg": sun_cfg.azimuth_deg}
                    if sun is not None else {})

@@ -18,22 +18,34 @@ one). ``OUT/hazard.tif`` is T as a float32 GeoTIFF with the DEM's CRS and transf
 UNKNOWN as nodata (NaN). ``OUT/hazard.png`` is T in the paper's gray scale (255 light
 = safe, UNKNOWN dim red), plus ``OUT/hazard_camera.png`` with an image. The last line
 of stdout is one JSON summary. Bad input exits with code 2.
+
+``--sensor lidar|radar --altitude M`` tags the DEM's map as that sensor's, measured from
+``M`` metres (``hazard.exr`` then also has ``elevation_m``), so that ``landsight fuse``
+takes it; with an image, ``OUT/hazard_camera.exr`` (channels ``T``, ``intensity_std``,
+``elevation_m``, ``unknown``) is the camera's map, tagged ``camera``. ``--sensor camera``
+makes ``hazard.exr`` (and its PNG and GeoTIFF) the camera's map itself. The default
+``--sensor dem`` tags neither (fuse refuses the map and says why).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from landsight.core.errors import InputError, require_range
+from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.options import add_lander_options
-from landsight.studies.cli.sections import lander_from_args
+from landsight.studies.cli.sections import fill, lander_from_args
+from landsight.studies.config import RulesConfig, SpacecraftConfig
+
+log = get_logger(__name__)
 
 PLAIN_IMAGE_SUFFIXES = (".png", ".pgm", ".ppm", ".pnm", ".jpg", ".jpeg", ".bmp")
+#: ``--sensor`` values: "dem" leaves the maps untagged (fuse refuses them).
+HAZARD_SENSORS = ("dem", "lidar", "radar", "camera")
 
 
 def register(subparsers) -> None:
@@ -56,6 +68,14 @@ def register(subparsers) -> None:
     p.add_argument("--camera-rules", default=None, metavar="PATH",
                    help="camera terrain rule base TOML (default: shipped terrain rule base "
                         "camera)")
+    p.add_argument("--sensor", default="dem", choices=HAZARD_SENSORS,
+                   help="the sensor the maps stand for, so that landsight fuse takes them: "
+                        "lidar or radar (the DEM is its elevation map; default rules the "
+                        "study's for that sensor) or camera (hazard.exr is then the --image's "
+                        "map); dem (default) tags none")
+    p.add_argument("--altitude", default=None, metavar="M",
+                   help="the sensor's distance to the surface when it measured, metres, > 0 "
+                        "(recorded for fuse's certainty rules)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.set_defaults(func=run)
 
@@ -165,14 +185,26 @@ def _run(args) -> int:
     lander = lander_from_args(args)
     window = (None if args.window is None else
               require_range("--window", args.window, 0.0, None, low_inclusive=False))
+    sensor = args.sensor
+    altitude = (None if args.altitude is None else
+                fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude)}).altitude_m)
+    if sensor == "camera" and args.image is None:
+        raise InputError("--sensor", "camera needs --image (the camera's map is the image's)")
     terrain = load_dem(args.dem)
+    log.info("DEM %s: %d x %d cells of %g m", args.dem, *terrain.shape,
+             terrain.grid.cell_size_m)
     grid = terrain.grid
     rules = None
     if args.rules is not None:
         rules = load_rule_base(Path(args.rules), lander=lander)
+    elif sensor in ("lidar", "radar"):  # a study's default rule base for that sensor
+        rules = getattr(RulesConfig(), sensor)
+    # a DEM tagged lidar or radar is that sensor's map; the camera's map gets its own tag
+    dem_sensor = sensor if sensor in ("lidar", "radar") else "dem"
+    tags = {} if altitude is None else {"altitude_m": altitude}
     lidar = active_sensor_hazard(terrain.elevation_m, terrain.nodata_mask, grid, lander=lander,
                                  rule_base=rules, window_m=window, roughness=args.roughness,
-                                 sensor="dem")
+                                 sensor=dem_sensor)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"'{out}' exists and is not a folder")
@@ -180,12 +212,15 @@ def _run(args) -> int:
                          window or lander.footprint_m,
                          "lander footprint" if window is None else "--window")
     if why:
-        print(f"landsight hazard: warning: {why}", file=sys.stderr)
+        log.warning("%s", why)
     channels = {"T": lidar.value, "slope_deg": lidar.layers["slope_deg"],
                 "roughness_m": lidar.layers["roughness_m"],
                 "unknown": lidar.unknown.astype(np.float32)}
-    meta = {"grid": grid.to_dict(), "sensor": "dem", "value_channel": "T",
-            "metadata": dict(lidar.metadata, dem=str(args.dem))}
+    elevation = np.where(terrain.nodata_mask, np.nan, terrain.elevation_m).astype(np.float32)
+    if dem_sensor != "dem":  # what a sensor's map carries in a study (fuse's ground height)
+        channels["elevation_m"] = elevation
+    meta = {"grid": grid.to_dict(), "sensor": dem_sensor, "value_channel": "T",
+            "metadata": dict(lidar.metadata, dem=str(args.dem), **tags)}
     crs = terrain.metadata.get("crs_wkt") or None
     if crs:  # travels with hazard.exr, so that `landsight fuse` georeferences fused.tif
         meta["metadata"]["crs_wkt"] = crs
@@ -214,12 +249,29 @@ def _run(args) -> int:
                                sensor="camera")
         summary["camera_coverage"] = on_dem.coverage
         summary["png_camera"] = str(out / "hazard_camera.png")
+        # the camera's own map, tagged, for fuse (hazard.exr itself with --sensor camera)
+        camera_channels = {"T": t_cam, "intensity_std": std, "elevation_m": elevation,
+                           "unknown": on_dem.unknown.astype(np.float32)}
+        camera_meta = {"grid": grid.to_dict(), "sensor": "camera", "value_channel": "T",
+                       "metadata": dict(meta["camera"], dem=str(args.dem), **tags)}
+        if crs:
+            camera_meta["metadata"]["crs_wkt"] = crs
+        camera_map = HazardMap(value=np.where(on_dem.unknown, 0, on_dem.value), grid=grid,
+                               unknown=on_dem.unknown, sensor="camera",
+                               metadata=camera_meta["metadata"])
+        if sensor == "camera":
+            channels, meta, lidar = camera_channels, camera_meta, camera_map
+            summary.update(coverage=on_dem.coverage, mean_T=float(
+                on_dem.value[on_dem.known].mean()) if on_dem.known.any() else None)
+        else:
+            summary["exr_camera"] = str(out / "hazard_camera.exr")
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed command creates nothing
     write_exr(out / "hazard.exr", channels, meta)
     write_hazard_png(out / "hazard.png", lidar)
     write_hazard_geotiff(out / "hazard.tif", lidar, crs=crs)
-    if args.image is not None:
-        write_hazard_png(out / "hazard_camera.png", camera_png)
+    if args.image is not None and sensor != "camera":
+        write_exr(out / "hazard_camera.exr", camera_channels, camera_meta)
+        write_hazard_png(out / "hazard_camera.png", camera_png, title="camera T-hazard")
     print(f"landsight hazard: {grid.rows} x {grid.cols} cells of {grid.cell_size_m:g} m, "
           f"coverage {lidar.coverage:.1%} -> {out / 'hazard.exr'}")
     print(json.dumps(summary))

@@ -28,9 +28,55 @@ def add_terrain_options(group, default_size: int = 512, default_cell_m: float = 
                        dest="terrain_cell_size",
                        help=f"procedural terrain cell size, metres, (0, 100] "
                             f"(default {default_cell_m:g})")
+    add_detail_options(group)
     if seed_option != "--seed":
         group.add_argument(seed_option, default=None, metavar="N",
                            help="seed of the procedural terrain, >= 0 (default: --seed)")
+
+
+def add_dem_read_option(group) -> None:
+    """``--dem-read auto|whole|window`` (``render``, ``scan``): the ``terrain.dem_read`` key
+    (:mod:`landsight.scenes.dem_window`)."""
+    from landsight.scenes.dem_window import DEM_READS
+
+    group.add_argument("--dem-read", default=None, choices=DEM_READS,
+                       help="how the --dem is read: auto (default: whole up to 4096^2 posts, "
+                            "else the window the sensor sees plus a low-resolution skirt of "
+                            "the rest), whole, or window")
+
+
+def add_detail_options(group) -> None:
+    """Sub-DEM detail on any terrain (:mod:`landsight.scenes.detail`), drawn from the
+    terrain's seed: the ``terrain.rock_abundance``, ``terrain.crater_density_per_km2`` and
+    ``terrain.detail_cell_size_m`` keys."""
+    from landsight.scenes.detail import CRATER_DENSITY_RANGE, ROCK_ABUNDANCE_RANGE
+    from landsight.scenes.rocks import K_RANGE
+
+    group.add_argument("--rock-abundance", default=None, metavar="K",
+                       help="Golombek-Rapp rock abundance k (area fraction covered by rocks), "
+                            f"0 (none) or [{K_RANGE[0]:g}, {ROCK_ABUNDANCE_RANGE.high:g}]: "
+                            "replaces a procedural kind's rocks, adds rocks to a DEM "
+                            "(default: the kind's own, none on a DEM)")
+    group.add_argument("--crater-density", default=None, metavar="PER_KM2",
+                       help="craters of at least 2 m per km^2, "
+                            f"{CRATER_DENSITY_RANGE.describe()}: replaces a procedural kind's "
+                            "craters, adds craters to a DEM (default: the kind's own, none "
+                            "on a DEM)")
+    group.add_argument("--detail-cell-size", default=None, metavar="M",
+                       help="refine the --dem to this cell first (cubic spline), metres, a "
+                            "whole divisor of the DEM's cell, e.g. 0.25 for 1 m posts "
+                            "(default: the DEM's cells)")
+
+
+def add_body_option(group) -> None:
+    """``--body`` (``render``, ``demo``, ``scan``): the body the terrain lies on
+    (:mod:`landsight.studies.body_defaults`; checked there, naming ``--body``)."""
+    from landsight.scenes.body import BODY_NAMES, DEFAULT_BODY
+
+    group.add_argument("--body", default=None, metavar="BODY",
+                       help=f"body the terrain lies on: {', '.join(BODY_NAMES)} (default: "
+                            f"from the DEM's CRS radius, else {DEFAULT_BODY}); sets the sun's "
+                            "distance and irradiance and the default reflectance")
 
 
 def integer(value, option: str, low: int, high: int | None = None) -> int:

@@ -1,10 +1,19 @@
 """``landsight render``: one camera frame of a terrain, as DIR/camera.exr and DIR/camera.png.
 
+``--ortho`` adds DIR/camera_ortho.tif, the image orthorectified onto the DEM's grid
+(georeferenced, the DEM's CRS), which ``landsight hazard --image`` takes as it is.
+DIR/camera.json holds the frame's K, pose, sun and CRS (:mod:`landsight.renderers.frame_meta`);
+``--truth-channels`` or any lander option adds ``truth_safe``/``truth_hazard`` to the EXR.
+
 The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
 DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The camera sits above the centre of the
 terrain grid, ``--altitude`` metres above the terrain's median elevation. Without
 ``--altitude`` the height is chosen so that a nadir footprint spans 95 % of the
-terrain's shorter side: the default image is all terrain (a project choice).
+terrain's shorter side: the default image is all terrain (a project choice). A DEM of
+more than 4096^2 posts is read by window (``--dem-read``, :mod:`landsight.studies.cli.windows`).
+
+``--body`` (else the DEM's CRS radius, else mars; :mod:`landsight.studies.body_defaults`)
+sets the sun's distance and irradiance and the default reflectance; the frame records it.
 
 Radiometric fidelity (``render`` only): ``--reflectance`` picks the surface model
 (Lambert or the regolith models of :mod:`landsight.renderers.regolith`, with ``--regolith-preset``
@@ -20,163 +29,84 @@ naming the option and its allowed range, exit code 2, and ``--out`` is not creat
 from __future__ import annotations
 
 import argparse
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from landsight.core.errors import InputError
-from landsight.renderers.camera import SPP_RANGE, RenderSettings
+from landsight.renderers.camera import RenderSettings
 from landsight.renderers.detector_noise import NoiseModel
 from landsight.renderers.exposure import ExposureControl
-from landsight.renderers.intrinsics import RESOLUTION_PX_RANGE, CameraModel
+from landsight.renderers.intrinsics import CameraModel
 from landsight.renderers.optics import Optics
 from landsight.renderers.sensor_model import SensorModel
 from landsight.scenes.pose import Attitude
 from landsight.scenes.sun import Sun
-from landsight.scenes.surface import REFLECTANCE_MODELS, Surface
+from landsight.scenes.surface import Surface
 from landsight.scenes.terrain import Terrain
 from landsight.studies import build
-from landsight.studies.cli.options import SCENE_BYTES_PER_CELL, add_terrain_options, integer
+from landsight.studies.body_defaults import CLI_OPTIONS, resolve
+from landsight.studies.cli.logs import get_logger
+from landsight.studies.cli.options import (
+    SCENE_BYTES_PER_CELL,
+    integer,
+)
+from landsight.studies.cli.scene_options import (  # noqa: F401  (demo and scripts use them)
+    DETECTOR_OPTIONS,
+    FOOTPRINT_FILL,
+    REFLECTANCES,
+    add_fidelity_options,
+    add_scene_options,
+)
 from landsight.studies.cli.sections import (
-    add_config_option,
     fill,
     option_value,
     terrain_section,
 )
 from landsight.studies.cli.sections import load_terrain as terrain_from
-from landsight.studies.config import CameraConfig, SpacecraftConfig, SunConfig, TerrainConfig
-
-#: The default camera footprint covers this fraction of the terrain's shorter side.
-FOOTPRINT_FILL = 0.95
-
-
-def add_scene_options(p: argparse.ArgumentParser, resolution: int, spp: int,
-                      with_sun: bool = True) -> None:
-    """Options shared by ``render`` and ``demo``."""
-    g = p.add_argument_group("terrain")
-    add_terrain_options(g)
-    g.add_argument("--cell-size", dest="terrain_cell_size", metavar="M", default=argparse.SUPPRESS,
-                   help="old spelling of --terrain-cell-size")
-    g.add_argument("--albedo", default=None,
-                   help="albedo (Lambert), normal albedo (Lommel-Seeliger, lunar-Lambert) or "
-                        "single-scattering albedo w (Hapke), [0, 1] (default 0.25, or the "
-                        "preset's)")
-    s = p.add_argument_group("sun and sky")
-    if with_sun:
-        s.add_argument("--sun-elevation", default="30", metavar="DEG",
-                       help="sun elevation, degrees in (0, 90] (default 30)")
-    s.add_argument("--sun-azimuth", default="135", metavar="DEG",
-                   help="sun azimuth, degrees clockwise from north (default 135)")
-    s.add_argument("--irradiance", default="586.2", metavar="W_M2",
-                   help="solar irradiance, W/m^2, > 0 (default 586.2, Mars mean)")
-    s.add_argument("--sky-fraction", default="0", metavar="F",
-                   help="weak diffuse sky as a fraction of the sun's irradiance, [0, 1) "
-                        "(default 0)")
-    c = p.add_argument_group("camera")
-    c.add_argument("--altitude", default=None, metavar="M",
-                   help="camera height above the terrain's median elevation, metres, > 0 "
-                        "(default: footprint spans 95 %% of the terrain)")
-    c.add_argument("--resolution", default=str(resolution), metavar="PX",
-                   help="image width and height, pixels, "
-                        f"{RESOLUTION_PX_RANGE.describe()} "
-                        f"(default {resolution})")
-    fov = c.add_mutually_exclusive_group()
-    fov.add_argument("--ifov-mrad", default=None, metavar="MRAD",
-                     help="instantaneous field of view, mrad per pixel, > 0 (default 1.25; "
-                          "field of view = resolution * ifov)")
-    fov.add_argument("--fov-deg", default=None, metavar="DEG",
-                     help="full field of view, degrees in (0, 180), instead of --ifov-mrad")
-    for name in ("roll", "pitch", "yaw"):
-        c.add_argument(f"--{name}", default="0", metavar="DEG",
-                       help=f"camera {name}, degrees in [-180, 180] "
-                            "(default 0: nadir, north up)")
-    r = p.add_argument_group("rendering")
-    r.add_argument("--spp", default=str(spp), metavar="N",
-                   help=f"samples per pixel, {SPP_RANGE.describe()} (default {spp})")
-    r.add_argument("--seed", default="0", metavar="N",
-                   help="seed of the terrain and the sampler, >= 0 (default 0)")
-    r.add_argument("--integrator", default="direct",
-                   help="direct (sun and sky, no interreflection; default) or path")
-    r.add_argument("--max-depth", default="3", metavar="N",
-                   help="path length for --integrator path, >= 1 (default 3)")
-    # also accepted after the sub-command; SUPPRESS keeps the top-level value otherwise
-    r.add_argument("--variant", default=argparse.SUPPRESS,
-                   help="Mitsuba variant (cuda_ad_rgb, llvm_ad_rgb, scalar_rgb)")
-    r.add_argument("--threads", default=argparse.SUPPRESS, metavar="N",
-                   help="render worker threads, >= 1")
-
-
-#: Detector, exposure and optics options of ``render``: (option, sensors.camera key, help,
-#: metavar); the range and default in the help are the config's.
-DETECTOR_OPTIONS = (
-    ("--gain-e-per-dn", "gain_e_per_dn", "conversion gain, electrons per DN", "E"),
-    ("--read-noise-e", "read_noise_e", "read noise, electrons RMS", "E"),
-    ("--dark-current-e-s", "dark_current_e_s", "dark current, electrons/s", "E_S"),
-    ("--full-well-e", "full_well_e", "full-well capacity, electrons", "E"),
-    ("--prnu", "prnu", "photo-response non-uniformity, relative std", "F"),
-    ("--dsnu-e-s", "dsnu_e_s", "dark-signal non-uniformity, e-/s std", "E_S"),
-    ("--fpn-seed", "fpn_seed", "seed of the fixed-pattern maps", "N"),
-    ("--exposure", "exposure", "", ""),
-    ("--auto-percentile", "auto_percentile", "auto-exposure: metered histogram percentile",
-     "P"),
-    ("--auto-target", "auto_target", "auto-exposure: where the percentile lands, fraction of "
-                                     "the range", "F"),
-    ("--psf", "psf", "point-spread function: none, gaussian or airy", None),
-    ("--psf-sigma-px", "psf_sigma_px", "Gaussian PSF sigma, pixels", "PX"),
-    ("--airy-radius-px", "airy_radius_px", "Airy PSF first dark ring radius, pixels", "PX"),
-    ("--jitter-rate-mrad-s", "jitter_rate_mrad_s", "line-of-sight drift rate during the "
-                                                   "exposure, mrad/s", "MRAD_S"),
-    ("--jitter-direction-deg", "jitter_direction_deg", "drift direction on the image, "
-                                                       "degrees from image right toward up",
-     "DEG"),
-    ("--jitter-rms-mrad-s", "jitter_rms_mrad_s", "RMS of the random attitude rate per axis, "
-                                                 "mrad/s", "MRAD_S"),
-    ("--jitter-corner-hz", "jitter_corner_hz", "corner frequency of the attitude-rate "
-                                               "spectrum, Hz", "HZ"),
+from landsight.studies.config import (
+    CameraConfig,
+    SpacecraftConfig,
+    SunConfig,
+    SurfaceConfig,
+    TerrainConfig,
 )
 
-#: Reflectance models of ``--reflectance``.
-REFLECTANCES = REFLECTANCE_MODELS
-
-
-def add_fidelity_options(p: argparse.ArgumentParser) -> None:
-    """Reflectance, solar disc, detector noise, exposure and optics options (``render``)."""
-    f = p.add_argument_group("surface reflectance and solar disc")
-    f.add_argument("--reflectance", default="lambert",
-                   help=f"surface model: {', '.join(REFLECTANCES)} (default lambert)")
-    f.add_argument("--regolith-preset", default=None, metavar="BODY",
-                   help="documented parameter set of the model for moon or mars "
-                        "(renderers.regolith; --albedo overrides its albedo)")
-    f.add_argument("--reflectance-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="one model parameter, repeatable (lunar-lambert: L, L1, L2, L3; hapke: "
-                        "phase=hg1|hg2, b, c, xi, theta_bar_deg, B0, h)")
-    f.add_argument("--sun-disc", action="store_true",
-                   help="sun as a disc (penumbrae; EXR gains shadow_fraction, 0-1)")
-    f.add_argument("--sun-distance-au", default="1.524", metavar="AU",
-                   help="heliocentric distance, AU, > 0: sets the disc's size (default 1.524)")
-    n = p.add_argument_group("detector, exposure and optics")
-    n.add_argument("--noise", action="store_true",
-                   help="detector noise: shot, read, dark, PRNU/DSNU, full well (seeded by "
-                        "--seed)")
-    for option, key, text, metavar in DETECTOR_OPTIONS:
-        if option == "--exposure":
-            n.add_argument("--exposure", default=None, metavar="auto|SECONDS",
-                           help="integration time in seconds (> 0), or auto (default 0.01 s "
-                                "fixed)")
-        else:
-            add_config_option(n, option, CameraConfig, key, text, metavar)
-
+log = get_logger(__name__)
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="render one camera frame (EXR with ground truth + PNG)",
                        description="Render one physically based camera frame of a terrain "
                                    "into DIR/camera.exr (radiance, DN and per-pixel ground "
                                    "truth) and DIR/camera.png (preview).")
-    add_scene_options(p, resolution=1024, spp=16)
+    add_scene_options(p, resolution=1024, spp=16, dem_read=True)
     add_fidelity_options(p)
+    p.add_argument("--ortho", action="store_true",
+                   help="also write DIR/camera_ortho.tif: the image (DN) orthorectified onto "
+                        "the DEM's grid, georeferenced, hidden and unseen cells nodata (the "
+                        "--image of landsight hazard)")
+    from landsight.studies.cli.options import add_lander_options
+
+    p.add_argument("--truth-channels", action="store_true",
+                   help="add the lander-contact truth at each pixel's hit point to camera.exr "
+                        "(truth_safe, truth_hazard), for the default lander or the one the "
+                        "lander options give; any lander option implies it")
+    add_lander_options(p, headings=False)  # --yaw is the camera's here
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.set_defaults(func=_run)
+
+
+def truth_lander(args: argparse.Namespace):
+    """The LanderSpec of ``--truth-channels`` and the lander options (any of which asks
+    for the truth channels), or None when none is given."""
+    from landsight.studies.cli.sections import lander_from_args
+
+    names = ("lander", "plate_diameter", "pads", "pad_diameter", "clearance", "tilt_limit")
+    if getattr(args, "truth_channels", False) or any(getattr(args, n, None) is not None
+                                                     for n in names):
+        # --yaw is the camera's here, not the lander's heading: all headings are sampled
+        return lander_from_args(argparse.Namespace(**{**vars(args), "yaw": None}))
+    return None
 
 
 # --- option parsing ---------------------------------------------------------------------
@@ -197,6 +127,42 @@ class SceneRequest:
     exposure: ExposureControl | None = None
     optics: Optics | None = None
     sensor: SensorModel | None = None
+    #: ``--albedo PATH``: the albedo map, read onto the terrain by :func:`scene_surface`
+    albedo_map: str | None = None
+
+
+def albedo_option(value: str | None) -> tuple[int | float | None, str | None]:
+    """``--albedo`` as ``(scalar, None)`` for a number (checked against [0, 1] by the
+    camera section) or ``(None, path)`` for an existing albedo-map file."""
+    if value is None:
+        return None, None
+    v = option_value(value, "--albedo")
+    if isinstance(v, int | float):
+        return v, None
+    path = Path(value)
+    if not path.is_file():
+        raise InputError("--albedo", f"must be a number in [0, 1] or an albedo map file, got "
+                                     f"{value!r} (no such file)")
+    return None, str(path.resolve())
+
+
+def surface_section(args: argparse.Namespace) -> SurfaceConfig:
+    """The study's ``surface`` section of ``--normals`` and ``--albedo PATH``."""
+    return fill(SurfaceConfig, {"normals": ("--normals", getattr(args, "normals", None)),
+                                "albedo_map": ("--albedo", albedo_option(args.albedo)[1])})
+
+
+def scene_surface(req: SceneRequest, terrain: Terrain) -> Surface:
+    """The request's surface with its albedo map read onto ``terrain``'s grid (errors name
+    ``--albedo``; the map's warning, e.g. the share of uncovered cells, is one line)."""
+    if req.albedo_map is None:
+        return req.surface
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        surface = build.with_albedo_map(req.surface, req.albedo_map, terrain, field="--albedo")
+    for w in caught:
+        log.warning("%s", w.message)
+    return surface
 
 
 def _reflectance_params(args: argparse.Namespace) -> dict[str, float | str]:
@@ -214,8 +180,8 @@ def _reflectance_params(args: argparse.Namespace) -> dict[str, float | str]:
 def _exposure_keys(args: argparse.Namespace) -> dict[str, tuple[str, object]]:
     """``--exposure auto|SECONDS`` fills two keys: the mode and the (first) exposure time."""
     value = getattr(args, "exposure", None)
-    if value is None:
-        return {}
+    if value is None:  # a single frame to look at: metered, never saturated or dark
+        return {"exposure": ("--exposure", "auto")}
     if value == "auto":
         return {"exposure": ("--exposure", "auto")}
     seconds = option_value(value, "--exposure")
@@ -238,9 +204,9 @@ def camera_section(args: argparse.Namespace) -> CameraConfig:
         "reflectance": ("--reflectance", opt("reflectance")),
         "regolith_preset": ("--regolith-preset", opt("regolith_preset")),
         "reflectance_params": ("--reflectance-param", _reflectance_params(args)),
-        "albedo": ("--albedo", args.albedo),
-        # --albedo given: it replaces the preset's
-        "preset_albedo": ("--albedo", args.albedo is None),
+        "albedo": ("--albedo", albedo_option(args.albedo)[0]),
+        # --albedo A given: it replaces the preset's (a map leaves the scalar as it is)
+        "preset_albedo": ("--albedo", albedo_option(args.albedo)[0] is None),
         "noise": ("--noise", bool(opt("noise", False))),
         **_exposure_keys(args),
     }
@@ -265,15 +231,20 @@ def sun_section(args: argparse.Namespace, elevation_deg: float | None = None) ->
 
 
 def parse_request(args: argparse.Namespace, sun_elevation_deg: float | None = None):
-    """Check every option of ``args``; nothing touches the disk or Mitsuba here.
+    """Check every option of ``args``; nothing is read from disk (``--albedo PATH`` is
+    only checked to exist, a DEM's header gives its body) and Mitsuba is not touched here.
 
     The options fill study-config sections (``terrain``, ``sun``, ``sensors.camera``,
-    the spacecraft's attitude and altitude), which validate them; the models come from
-    those sections through :mod:`landsight.studies.build`, as in a study.
+    ``surface``, the spacecraft's attitude and altitude), which validate them; the models
+    come from those sections through :mod:`landsight.studies.build`, as in a study.
     ``sun_elevation_deg`` replaces ``--sun-elevation`` (the demo sets its own).
     """
-    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene")
-    cc = camera_section(args)
+    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene", windowed=True)
+    # --body, else the DEM's (its CRS radius: the header is read), fills what is left to it
+    body = resolve(getattr(args, "body", None), terrain.dem, sun_section(args, sun_elevation_deg),
+                   camera_section(args), CLI_OPTIONS)
+    cc = body.camera
+    sc = surface_section(args)
     craft = fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude),
                                     "roll_deg": ("--roll", args.roll),
                                     "pitch_deg": ("--pitch", args.pitch),
@@ -281,14 +252,15 @@ def parse_request(args: argparse.Namespace, sun_elevation_deg: float | None = No
     threads = getattr(args, "threads", None)
     threads = None if threads is None else integer(threads, "--threads", 1, 4096)
     return SceneRequest(
-        terrain=terrain, surface=build.surface(cc), sun=build.sun(sun_section(args,
-                                                                              sun_elevation_deg)),
+        terrain=terrain, surface=build.surface(cc, sc.model_copy(update={"albedo_map": None})),
+        sun=build.sun(body.sun, body.body.name),
         camera=build.camera(cc), attitude=Attitude(craft.roll_deg, craft.pitch_deg,
                                                    craft.yaw_deg),
         altitude_m=None if args.altitude is None else craft.altitude_m,
         settings=build.render_settings(cc, terrain.seed), variant=getattr(args, "variant", None),
         threads=threads, noise=build.noise(cc), exposure=build.exposure(cc),
-        optics=build.optics(cc, terrain.seed), sensor=build.sensor(cc))
+        optics=build.optics(cc, terrain.seed), sensor=build.sensor(cc),
+        albedo_map=sc.albedo_map)
 
 
 def check_out_dir(out: str) -> Path:
@@ -304,6 +276,7 @@ def load_terrain(req: SceneRequest) -> Terrain:
     return terrain_from(req.terrain)
 
 
+
 def setup_backend(req: SceneRequest) -> str:
     """Set the Mitsuba variant (a backend that cannot run here is bad ``--variant`` input)."""
     from landsight.renderers.backend import BackendError, set_variant
@@ -317,15 +290,21 @@ def setup_backend(req: SceneRequest) -> str:
 
 
 def camera_pose(req: SceneRequest, terrain):
-    """Camera over the grid centre, ``altitude`` above the median valid elevation."""
+    """Camera over the grid centre, ``altitude`` above the median valid elevation.
+
+    ``terrain``: a Terrain, or the :class:`landsight.scenes.dem_window.TerrainSite` of a
+    large DEM (its whole extent and median elevation, also for a window of it).
+    """
     from landsight.renderers.intrinsics import nadir_altitude_for_footprint
+    from landsight.scenes.dem_window import TerrainSite, terrain_site
     from landsight.scenes.pose import Pose
 
-    cx, cy = terrain.grid.center_m
-    z_ref = float(np.median(terrain.elevation_m[terrain.valid_mask]))
+    site = terrain if isinstance(terrain, TerrainSite) else terrain_site(terrain)
+    cx, cy = site.center_m
+    z_ref = site.reference_elevation_m
     altitude = req.altitude_m
     if altitude is None:
-        side = min(terrain.grid.width_m, terrain.grid.height_m)
+        side = min(site.width_m, site.height_m)
         altitude = nadir_altitude_for_footprint(req.camera, side, FOOTPRINT_FILL)
     return Pose(cx, cy, z_ref + altitude, req.attitude)
 
@@ -338,21 +317,48 @@ def write_outputs(frame, out: Path, stem: str = "camera") -> tuple[Path, Path]:
     return write_frame(frame, out / f"{stem}.exr"), write_preview_png(frame, out / f"{stem}.png")
 
 
+def write_ortho(frame, terrain: Terrain, path: Path) -> Path:
+    """The frame's DN orthorectified onto the terrain's grid
+    (:func:`landsight.fusion.orthorectify.orthorectify`), as a float32 GeoTIFF with the
+    terrain's CRS; UNKNOWN (unseen, hidden, nodata) cells are NaN."""
+    from landsight.fusion.orthorectify import orthorectify
+    from landsight.scenes.dem import save_geotiff
+
+    values, unknown = orthorectify(frame.dn, frame.image_grid(), terrain.elevation_m,
+                                   terrain.grid, unknown=~frame.valid,
+                                   dem_unknown=terrain.nodata_mask, range_m=frame.range_m)
+    return save_geotiff(path, values, terrain.grid, nodata_mask=unknown,
+                        crs=terrain.metadata.get("crs_wkt") or None)
+
+
 def _run(args: argparse.Namespace) -> int:
     req = parse_request(args)
+    lander = truth_lander(args)
     out = check_out_dir(args.out)
-    terrain = load_terrain(req)
-    pose = camera_pose(req, terrain)
-    setup_backend(req)
+    from landsight.studies.cli.windows import camera_terrain
+
+    terrain, skirt, pose = camera_terrain(req, lambda site: camera_pose(req, site),
+                                          0.0 if lander is None else lander.footprint_m)
+    log.info("Mitsuba variant %s", setup_backend(req))
     from landsight.renderers.camera import render_frame
     from landsight.renderers.scene import build_scene
 
-    tscene = build_scene(terrain, req.sun, req.surface)
+    tscene = build_scene(terrain, req.sun, scene_surface(req, terrain), skirt=skirt)
     frame = render_frame(tscene, req.camera, pose, sensor=req.sensor, settings=req.settings,
                          noise=req.noise, exposure=req.exposure, optics=req.optics)
+    if lander is not None:  # truth_safe / truth_hazard at each pixel's hit point
+        from landsight.hazard.truth import ground_truth
+        from landsight.studies.frame_truth import frame_with_truth
+
+        frame = frame_with_truth(frame, ground_truth(terrain, lander))
     exr, png = write_outputs(frame, out)
+    if getattr(args, "ortho", False):
+        tif = write_ortho(frame, terrain, out / "camera_ortho.tif")
+        print(f"wrote {tif} (the image on the DEM's {terrain.grid.rows} x {terrain.grid.cols} "
+              f"cells of {terrain.grid.cell_size_m:g} m)")
     print(f"wrote {exr} and {png} ({frame.valid.mean():.0%} terrain, "
           f"{frame.shadow[frame.valid].mean() if frame.valid.any() else 0:.0%} in shadow, "
-          f"{req.surface.reflectance}, exposure {frame.metadata['exposure_s']:.4g} s, "
+          f"{req.sun.body}, {req.surface.reflectance}, "
+          f"exposure {frame.metadata['exposure_s']:.4g} s, "
           f"variant {frame.metadata['variant']})")
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from landsight.studies.cli.logs import progress_enabled
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a study config (sweep) on Dask, resumable",
@@ -64,7 +66,8 @@ def _run(args: argparse.Namespace) -> int:
         if StudyStore(args.out).remove_other_study(study.hash()):
             print(f"removed the other study in {args.out}")
     summary = run_study(study, args.out, scheduler=args.scheduler, workers=args.workers,
-                        progress=not args.no_progress, variant=args.variant, wait=args.wait)
+                        progress=not args.no_progress and progress_enabled(),
+                        variant=args.variant, wait=args.wait)
     print(f"study {study.name}: {summary.total} samples, {summary.done} run, "
           f"{summary.skipped} already done, {summary.failed} failed "
           f"in {summary.seconds:.1f} s")

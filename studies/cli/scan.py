@@ -2,11 +2,14 @@
 
 Writes ``DIR/lidar.exr`` or ``DIR/radar.exr`` (the :mod:`landsight.renderers.scan` product) and
 ``DIR/elevation.tif`` (the scan's points gridded by :mod:`landsight.hazard.elevation_map`; a
-float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed.
+float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed; the body
+(``--body``, else the DEM's CRS radius, else mars) is recorded in the scan's metadata.
 
 The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
 DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
-above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre).
+above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre); a
+DEM of more than 4096^2 posts is read by window (``--dem-read``,
+:mod:`landsight.studies.cli.windows`), its centre and median elevation the whole DEM's.
 The map's cell defaults to the beams' spacing on the ground, at least the terrain's cell
 (:func:`landsight.studies.sensing.elevation_cell_m`, as in a study).
 Defaults are docs/method.md Table II where it has a value, else this project's choices (see
@@ -22,27 +25,42 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from landsight.core.errors import Bounds, InputError
 from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
 from landsight.renderers.beam_sensor import BeamSensorModel
+from landsight.scenes.body import DEFAULT_BODY
 from landsight.scenes.pose import Attitude
 from landsight.studies import build
+from landsight.studies.body_defaults import body_for
+from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.options import (
     SCENE_BYTES_PER_CELL,
+    add_body_option,
+    add_dem_read_option,
     add_terrain_options,
     integer,
     require_memory,
 )
-from landsight.studies.cli.sections import fill, load_terrain, option_value, terrain_section
-from landsight.studies.config import LidarConfig, RadarConfig, SpacecraftConfig, TerrainConfig
+from landsight.studies.cli.sections import (
+    add_config_option,
+    fill,
+    option_value,
+    terrain_section,
+)
+from landsight.studies.config import (
+    LidarConfig,
+    RadarConfig,
+    SpacecraftConfig,
+    SurfaceConfig,
+    TerrainConfig,
+)
 from landsight.studies.sensing import elevation_cell_m
+
+log = get_logger(__name__)
 
 #: Seeds of the sensor noise and jitter.
 BEAM_SEED_RANGE = Bounds(0, 2**32 - 1)
@@ -67,6 +85,12 @@ _OPTION_OF = {"rows": "--beams", "cols": "--beams", "fov_x_deg": "--fov-deg",
 def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
     t = p.add_argument_group("terrain")
     add_terrain_options(t, seed_option="--terrain-seed")
+    add_dem_read_option(t)
+    add_body_option(t)
+    add_config_option(t, "--normals", SurfaceConfig, "normals",
+                      "shading normals of the mesh: smooth or faceted (the range and the "
+                      "return power use the geometric face normal either way)",
+                      "smooth|faceted")
     s = p.add_argument_group("pose")
     s.add_argument("--altitude", default=str(DEFAULT_ALTITUDE_M[sensor]), metavar="M",
                    help="sensor height above the terrain's median elevation, metres, > 0 "
@@ -164,10 +188,13 @@ class ScanRequest:
     out: Path
     variant: str | None
     threads: int | None
+    normals: str = "smooth"
+    body: str = DEFAULT_BODY  # recorded with the scan (scenes.body)
 
 
 def parse_request(args: argparse.Namespace) -> ScanRequest:
-    """Check every option; touches neither the disk nor Mitsuba.
+    """Check every option; touches neither the disk (but a DEM's header, for its body)
+    nor Mitsuba.
 
     The options fill the study's ``terrain``, ``spacecraft`` and ``sensors.<sensor>``
     sections, which validate them with the models' ranges; the model is built from the
@@ -196,7 +223,7 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
     except InputError as exc:
         raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
     seed = BEAM_SEED_RANGE.check_integer("--seed", option_value(args.seed, "--seed"))
-    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene",
+    terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene", windowed=True,
                               seed=args.terrain_seed if args.terrain_seed is not None
                               else args.seed)
     fov_x, fov_y = model.field_of_view_deg
@@ -218,7 +245,10 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
                        attitude=Attitude(craft.roll_deg, craft.pitch_deg, craft.yaw_deg),
                        seed=seed, map_cell_m=section.cell_size_m, reducer=args.reducer,
                        fill_holes=bool(args.fill_holes), out=out,
-                       variant=getattr(args, "variant", None), threads=threads)
+                       variant=getattr(args, "variant", None), threads=threads,
+                       normals=fill(SurfaceConfig, {"normals": ("--normals",
+                                                                args.normals)}).normals,
+                       body=body_for(args.body, terrain.dem, "--body").name)
 
 
 def map_cell_m(req: ScanRequest, terrain_cell_m: float) -> float:
@@ -245,21 +275,31 @@ def _run(args: argparse.Namespace) -> int:
     from landsight.renderers.radar import scan_radar
     from landsight.renderers.scan import write_scan
     from landsight.renderers.scene import build_scene
+    from landsight.scenes.dem_window import View
     from landsight.scenes.pose import Pose
+    from landsight.scenes.surface import Surface
+    from landsight.studies.cli.windows import crop_warnings, terrain_for_views
     from landsight.studies.mapfiles import write_elevation_map
 
     req = parse_request(args)
-    terrain = load_terrain(req.terrain)
+
+    def views_at(site):  # over the whole DEM's centre, above its median elevation
+        cx, cy = site.center_m
+        pose = Pose(cx if req.x_m is None else req.x_m, cy if req.y_m is None else req.y_m,
+                    site.reference_elevation_m + req.altitude_m, req.attitude)
+        return [View(pose, *req.model.field_of_view_deg, req.sensor)]
+
+    terrain, skirt, views, site = terrain_for_views(req.terrain, views_at, field="--x")
+    for line in crop_warnings(views, site):
+        log.warning("%s", line)
+    pose = views[0].pose
     _backend(req)
-    cx, cy = terrain.grid.center_m
-    z_ref = float(np.median(terrain.elevation_m[terrain.valid_mask]))
-    pose = Pose(cx if req.x_m is None else req.x_m, cy if req.y_m is None else req.y_m,
-                z_ref + req.altitude_m, req.attitude)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
-        ts = build_scene(terrain)
+        ts = build_scene(terrain, surface=Surface(normals=req.normals), skirt=skirt)
         scan_fn = scan_lidar if req.sensor == "lidar" else scan_radar
         scan = scan_fn(ts, pose, req.model, seed=req.seed)
+    scan.metadata["body"] = req.body  # provenance only: a range scan needs no sun
     x, y, z = scan.valid_points()
     cell = map_cell_m(req, terrain.grid.cell_size_m)
     # the map covers the points; with none it covers the terrain, all UNKNOWN
@@ -271,7 +311,7 @@ def _run(args: argparse.Namespace) -> int:
     crs = terrain.metadata.get("crs_wkt") or None
     tif = write_elevation_map(req.out / "elevation.tif", emap, crs=crs)
     for w in caught:
-        print(f"landsight scan {req.sensor}: warning: {w.message}", file=sys.stderr)
+        log.warning("%s", w.message)
     print(f"wrote {exr} ({scan.coverage:.0%} of {scan.shape[0]}x{scan.shape[1]} beams "
           f"returned) and {tif} ({emap.coverage:.0%} of {grid.rows}x{grid.cols} cells known, "
           f"{cell:.3g} m cells)")

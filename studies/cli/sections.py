@@ -102,15 +102,24 @@ def _as_option_error(exc: ValidationError, options: Mapping[str, str],
     return InputError(option, message)
 
 
+#: The sub-DEM detail keys of the ``terrain`` section and the options that fill them
+#: (:func:`landsight.studies.cli.options.add_detail_options`).
+DETAIL_OPTIONS = {"rock_abundance": "--rock-abundance",
+                  "crater_density_per_km2": "--crater-density",
+                  "detail_cell_size_m": "--detail-cell-size"}
+
+
 def terrain_section(args: argparse.Namespace, bytes_per_cell: float, what: str,
                     default_kind: str | None = "default",
-                    seed: Any = None) -> TerrainConfig:
+                    seed: Any = None, windowed: bool = False) -> TerrainConfig:
     """The ``terrain`` section of the options of :func:`~landsight.studies.cli.options.
-    add_terrain_options`; the memory the command needs for a procedural terrain
+    add_terrain_options`; the memory the command needs for a procedural terrain or a DEM
     (``bytes_per_cell`` per cell, ``what`` names it) is checked here too.
 
     ``default_kind`` None: one of ``--terrain`` and ``--dem`` is required. ``seed``:
-    the terrain seed's raw value (default ``--seed``).
+    the terrain seed's raw value (default ``--seed``). ``windowed``: the command reads a
+    large DEM by window (``--dem-read``, :mod:`landsight.scenes.dem_window`), so only a
+    window and a skirt are counted for it.
     """
     from landsight.studies.cli.options import require_memory
 
@@ -122,7 +131,12 @@ def terrain_section(args: argparse.Namespace, bytes_per_cell: float, what: str,
         "kind": ("--terrain", args.terrain), "dem": ("--dem", args.dem),
         "size_cells": ("--terrain-size", args.terrain_size),
         "cell_size_m": ("--terrain-cell-size", args.terrain_cell_size),
-        "seed": ("--seed", args.seed if seed is None else seed)})
+        "seed": ("--seed", args.seed if seed is None else seed),
+        **{key: (option, getattr(args, option[2:].replace("-", "_"), None))
+           for key, option in DETAIL_OPTIONS.items()},
+        **({"dem_read": ("--dem-read", getattr(args, "dem_read", None))} if windowed else {})})
+    if cfg.dem is not None:
+        _check_dem_memory(cfg, bytes_per_cell, what, windowed)
     if cfg.dem is None:
         n = cfg.size_cells
         require_memory("--terrain-size", bytes_per_cell * n * n, f"{what} of a {n} x {n} "
@@ -130,15 +144,40 @@ def terrain_section(args: argparse.Namespace, bytes_per_cell: float, what: str,
     return cfg
 
 
-def load_terrain(cfg: TerrainConfig) -> Terrain:
-    """The terrain of a ``terrain`` section; errors name the option."""
+def _check_dem_memory(cfg: TerrainConfig, bytes_per_cell: float, what: str,
+                      windowed: bool) -> None:
+    """Refuse up front a DEM whose read would not fit in memory (its header says its size;
+    a file that cannot be read is left to the loader, which says why)."""
+    from landsight.scenes import dem_window as dw
+    from landsight.scenes.dem import dem_info
+    from landsight.studies.cli.options import require_memory
+
+    try:
+        info = dem_info(cfg.dem)
+    except InputError:
+        return
+    whole = cfg.dem_read == "whole" or (cfg.dem_read == "auto"
+                                        and info.cells <= dw.WHOLE_DEM_MAX_CELLS)
+    if whole or not windowed:
+        rows, cols = info.grid.shape
+        require_memory("--dem", bytes_per_cell * info.cells,
+                       f"{what} of the whole {rows} x {cols} DEM")
+    else:
+        require_memory("--dem", bytes_per_cell * (dw.WINDOW_MAX_CELLS + dw.SKIRT_MAX_SIDE ** 2),
+                       f"{what} of a window of the DEM and its skirt")
+
+
+def load_terrain(cfg: TerrainConfig, window=None) -> Terrain:
+    """The terrain of a ``terrain`` section (only ``window`` of a large DEM where given,
+    :func:`landsight.studies.build.terrain`); errors name the option."""
     from landsight.studies import build
 
     try:
-        return build.terrain(cfg)
+        return build.terrain(cfg, window=window)
     except InputError as exc:  # name the option, not the loader's argument
         option = {"size_cells": "--terrain-size", "cell_size_m": "--terrain-cell-size",
-                  "seed": "--seed"}.get(exc.field, "--dem" if cfg.dem else exc.field)
+                  "seed": "--seed", **{f"terrain.{k}": o for k, o in DETAIL_OPTIONS.items()}
+                  }.get(exc.field, "--dem" if cfg.dem else exc.field)
         raise InputError(option, exc.message) from None
 
 

@@ -26,7 +26,10 @@ import numpy as np
 from landsight.core.errors import InputError, require_range
 from landsight.hazard.classes import SITE_MARGIN, SITE_THRESHOLD
 from landsight.studies.cli.sections import fill
-from landsight.studies.config import SiteConfig
+from landsight.studies.config import LanderConfig, SiteConfig
+
+#: Footprint diameter without ``--footprint`` or ``--lander``, metres.
+DEFAULT_FOOTPRINT_M = 4.0
 
 
 def register(subparsers) -> None:
@@ -35,10 +38,18 @@ def register(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--hazard", required=True, metavar="FILE",
                    help="hazard.exr (channel T) or fused.exr (channels H, B)")
-    p.add_argument("--target-x", required=True, metavar="M", help="target x (east), metres")
-    p.add_argument("--target-y", required=True, metavar="M", help="target y (north), metres")
-    p.add_argument("--footprint", default="4", metavar="M",
-                   help="lander footprint diameter, metres, >= 0 (default 4)")
+    p.add_argument("--target-x", default=None, metavar="M",
+                   help="target x (east), metres in the map's frame (default: the map's "
+                        "centre)")
+    p.add_argument("--target-y", default=None, metavar="M",
+                   help="target y (north), metres in the map's frame (default: the map's "
+                        "centre)")
+    p.add_argument("--lander", default=None, metavar="PRESET|TOML",
+                   help="lander preset or TOML file: its plate diameter is the footprint")
+    p.add_argument("--footprint", "--plate-diameter", "--lander-footprint", dest="footprint",
+                   default=None, metavar="M",
+                   help="lander footprint diameter, metres, >= 0 (default: the --lander's "
+                        "plate, else 4)")
     p.add_argument("--min-certainty", default="0", metavar="B",
                    help="smallest footprint-minimum certainty, [0, 1] (default 0)")
     p.add_argument("--max-divert", default=None, metavar="M",
@@ -89,7 +100,12 @@ def run(args) -> int:
                              "max_divert_m": ("--max-divert", args.max_divert),
                              "strict": ("--strict", bool(args.strict))})
     tx, ty, min_b, divert = site.target_x_m, site.target_y_m, site.min_certainty, site.max_divert_m
-    footprint = require_range("--footprint", args.footprint, 0.0, None)
+    if args.footprint is not None:
+        footprint = require_range("--footprint", args.footprint, 0.0, None)
+    elif args.lander is not None:
+        footprint = fill(LanderConfig, {"preset": ("--lander", args.lander)}).spec().footprint_m
+    else:
+        footprint = DEFAULT_FOOTPRINT_M
     thr = (SITE_THRESHOLD if args.safe_threshold is None
            else require_range("--safe-threshold", args.safe_threshold, 0.0, 255.0))
     step = require_range("--certainty-step", args.certainty_step, 0.0, 1.0,
@@ -98,6 +114,9 @@ def run(args) -> int:
     if n_alt != int(n_alt):
         raise InputError("--alternatives", f"must be a whole number, got {args.alternatives!r}")
     hazard, certainty = load_map(args.hazard)
+    cx, cy = hazard.grid.center_m
+    tx = cx if args.target_x is None else tx
+    ty = cy if args.target_y is None else ty
     x0, y0, x1, y1 = hazard.grid.bounds
     off = float(np.hypot(max(x0 - tx, 0.0, tx - x1), max(y0 - ty, 0.0, ty - y1)))
     diagonal = float(np.hypot(x1 - x0, y1 - y0))

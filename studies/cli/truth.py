@@ -95,7 +95,8 @@ def run(args) -> int:
     write_exr(exr, channels, header)
     tif = write_truth_geotiff(out / "truth.tif", safe, unknown, grid,
                               crs=terrain.metadata.get("crs_wkt") or None)
-    png = write_hazard_png(out / "truth.png", truth.binary)
+    png = write_hazard_png(out / "truth.png", truth.binary,
+                           title="lander-contact truth (255 safe, 0 unsafe)")
     known = ~unknown
     n_known = int(known.sum())
     summary = {"exr": str(exr), "tif": str(tif), "png": str(png), "truth_model": args.model,

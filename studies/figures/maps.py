@@ -133,8 +133,7 @@ def _draw_panel(fig: Figure, ax, panel: MapPanel) -> None:
             cb.set_ticks([0.25, 0.75], labels=["unsafe", "safe"])
     ax.grid(False)
     if panel.extent is not None:
-        ax.set_xlabel("east (m)")
-        ax.set_ylabel("north (m)")
+        _metre_axes(ax, panel.view if panel.view is not None else panel.extent)
         for m in panel.markers:
             if m.kind == "site":
                 if m.radius_m > 0:
@@ -152,6 +151,23 @@ def _draw_panel(fig: Figure, ax, panel: MapPanel) -> None:
         ax.set_xlabel("column (px)")
         ax.set_ylabel("row (px)")
     ax.set_title(panel.title)
+
+
+def _metre_axes(ax, lim: tuple[float, float, float, float]) -> None:
+    """East/north axes in metres; projected coordinates of a real DEM (millions of metres)
+    are shown from a round reference named in the label, not with Matplotlib's
+    scientific offset."""
+    from matplotlib.ticker import FuncFormatter
+
+    for axis, (lo, hi), name in ((ax.xaxis, lim[:2], "east"), (ax.yaxis, lim[2:], "north")):
+        ref = 0.0
+        if max(abs(lo), abs(hi)) >= 1e4:
+            ref = float(np.floor(min(lo, hi) / 1e3) * 1e3)
+        if ref:
+            axis.set_major_formatter(FuncFormatter(lambda v, _, r=ref: f"{v - r:g}"))
+            axis.set_label_text(f"{name} {'-' if ref > 0 else '+'} {abs(ref):.0f} (m)")
+        else:
+            axis.set_label_text(f"{name} (m)")
 
 
 def plot_map_panels(panels: Sequence[MapPanel], ncols: int = 4, title: str | None = None,

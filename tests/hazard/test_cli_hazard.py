@@ -14,6 +14,7 @@ from landsight.core.exr import read_exr
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
+from landsight.studies.figures.colour_bar import BAR_HEIGHT_PX, MIN_WIDTH_PX, enlargement
 
 SAFE_ONLY = 680.0 / 3.0
 UNSAFE_ONLY = 85.0 / 3.0
@@ -37,7 +38,9 @@ def test_dem_only_channels_header_and_values(tmp_path, capsys):
     np.testing.assert_allclose(ch["T"], SAFE_ONLY, atol=1e-3)
     assert not ch["unknown"].any()
     png = cv2.imread(str(out / "hazard.png"))
-    assert png.shape[:2] == grid.shape and int(png[5, 5, 0]) == int(SAFE_ONLY)
+    k = enlargement(grid.shape)
+    assert png.shape[:2] == (k * grid.rows + BAR_HEIGHT_PX, max(k * grid.cols, MIN_WIDTH_PX))
+    assert int(png[5 * k, 5 * k, 0]) == int(SAFE_ONLY)
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["coverage"] == 1.0 and summary["n_no_rule_fired"] == 0
 

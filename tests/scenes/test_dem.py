@@ -312,3 +312,121 @@ def test_geotiffs_get_the_permissions_of_every_other_product(tmp_path):
     finally:
         os.umask(old)
     assert os.stat(path).st_mode & 0o777 == 0o644
+
+
+# --- windows of a DEM (issue 17, point 5) ------------------------------------------------
+def _tiled_dem(path, z, transform, nodata=None, scale=None, offset=None):
+    with rasterio.open(path, "w", driver="GTiff", width=z.shape[1], height=z.shape[0],
+                       count=1, dtype="float32", transform=transform, crs=MARS_EQC,
+                       nodata=nodata, tiled=True, blockxsize=64, blockysize=64) as ds:
+        ds.write(z.astype(np.float32), 1)
+        if scale is not None:
+            ds.scales, ds.offsets = (scale,), (offset,)
+    return path
+
+
+def _edges(grid, r0, c0, h, w, inset=0.0):
+    """World bounds of cells [r0, r0 + h) x [c0, c0 + w), pulled in by ``inset`` cells."""
+    c = grid.cell_size_m
+    return (grid.origin_x_m + (c0 + inset) * c, grid.origin_y_m - (r0 + h - inset) * c,
+            grid.origin_x_m + (c0 + w - inset) * c, grid.origin_y_m - (r0 + inset) * c)
+
+
+def _assert_slice(window, whole, r0, c0, h, w):
+    sl = np.s_[r0:r0 + h, c0:c0 + w]
+    np.testing.assert_array_equal(window.nodata_mask, whole.nodata_mask[sl])
+    valid = ~window.nodata_mask  # values under nodata are the window's own median fill
+    np.testing.assert_array_equal(window.elevation_m[valid], whole.elevation_m[sl][valid])
+    np.testing.assert_array_equal(window.labels, whole.labels[sl])
+    g = whole.grid
+    assert window.grid == GeoGrid(g.origin_x_m + c0 * g.cell_size_m,
+                                  g.origin_y_m - r0 * g.cell_size_m, g.cell_size_m, h, w)
+    assert window.metadata["window"] == {"row_off": r0, "col_off": c0, "rows": h, "cols": w,
+                                         "decimation": 1}
+    assert window.metadata["raster_shape"] == list(g.shape)
+    assert window.metadata["raster_bounds"] == list(g.bounds)
+
+
+def test_window_read_is_the_slice_of_the_whole_read(tmp_path):
+    rng = np.random.default_rng(5)
+    z = rng.normal(300.0, 40.0, (300, 260)).astype(np.float32)
+    z[rng.random(z.shape) < 0.05] = -32767.0
+    z[10:14, 200:205] = np.nan
+    path = _tiled_dem(tmp_path / "w.tif", z, Affine(0.5, 0, 1234.25, 0, -0.5, -876.5),
+                      nodata=-32767.0, scale=0.25, offset=-100.0)
+    whole = load_dem(path)
+    g = whole.grid
+    for r0, c0, h, w in [(0, 0, 10, 10), (37, 101, 50, 70), (5, 190, 20, 30), (250, 200, 50, 60)]:
+        _assert_slice(load_dem(path, window=_edges(g, r0, c0, h, w)), whole, r0, c0, h, w)
+        # bounds inside the cells snap outward to the same whole cells
+        _assert_slice(load_dem(path, window=_edges(g, r0, c0, h, w, inset=0.3)), whole,
+                      r0, c0, h, w)
+    # a margin of two cells adds two cells on every side
+    _assert_slice(load_dem(path, window=_edges(g, 37, 101, 50, 70), margin_m=1.0), whole,
+                  35, 99, 54, 74)
+    # bounds past the raster are clipped to it
+    _assert_slice(load_dem(path, window=_edges(g, 280, 240, 100, 100)), whole, 280, 240, 20, 20)
+
+
+def test_gale_window_is_the_slice_of_the_whole_read(real_data):
+    path = real_data / "mars_gale_1m" / "dem.tif"
+    whole = load_dem(path)
+    g = whole.grid
+    for r0, c0, h, w in [(0, 0, 64, 64), (100, 150, 120, 97), (300, 300, 37, 48)]:
+        _assert_slice(load_dem(path, window=_edges(g, r0, c0, h, w)), whole, r0, c0, h, w)
+    assert whole.metadata.get("window") is None  # a whole read records no window
+
+
+def test_decimated_read_is_the_mean_of_the_valid_posts(tmp_path):
+    rng = np.random.default_rng(2)
+    z = rng.normal(-2000.0, 10.0, (64, 96)).astype(np.float32)
+    z[0:4, 0:4] = -9999.0  # one coarse cell all nodata
+    z[4, 8] = -9999.0  # one post of another
+    path = _tiled_dem(tmp_path / "d.tif", z, Affine(2.0, 0, 0, 0, -2.0, 128.0), nodata=-9999.0)
+    for overviews in (False, True):
+        if overviews:
+            from rasterio.enums import Resampling
+
+            # one level: GDAL builds a second level from the first (a mean of means)
+            with rasterio.open(path, "r+") as ds:
+                ds.build_overviews([4], Resampling.average)
+            with rasterio.open(path) as ds:
+                assert ds.overviews(1) == [4]
+        t = load_dem(path, decimation=4)
+        assert t.grid == GeoGrid(0.0, 128.0, 8.0, 16, 24)
+        blocks = np.ma.masked_equal(z.astype(np.float64), -9999.0).reshape(16, 4, 24, 4)
+        mean = blocks.mean(axis=(1, 3))
+        np.testing.assert_array_equal(t.nodata_mask, np.ma.getmaskarray(mean))
+        np.testing.assert_allclose(t.elevation_m[~t.nodata_mask], mean.compressed(),
+                                   rtol=0, atol=1e-3)
+        assert t.metadata["window"]["decimation"] == 4
+
+
+def test_window_errors_name_what_is_wrong(tmp_path):
+    path = _tiled_dem(tmp_path / "e.tif", np.zeros((40, 40)), Affine(1, 0, 0, 0, -1, 40))
+    with pytest.raises(InputError) as err:
+        load_dem(path, window=(100.0, 100.0, 200.0, 200.0))
+    assert err.value.field == "--dem" and "fewer than 2 x 2 cells" in str(err.value)
+    assert "x 0..40 m" in str(err.value)
+    for bad in [(1, 2, 3), (5.0, 0.0, 1.0, 10.0), (0, 0, float("nan"), 1), "abcd"]:
+        with pytest.raises(InputError) as err:
+            load_dem(path, window=bad)
+        assert err.value.field == "window"
+    with pytest.raises(InputError) as err:
+        load_dem(path, decimation=0)
+    assert err.value.field == "decimation"
+    with pytest.raises(InputError) as err:
+        load_dem(path, window=(0, 0, 10, 10), margin_m=-1.0)
+    assert err.value.field == "margin_m"
+
+
+def test_dem_info_reads_the_header_only(tmp_path):
+    from landsight.scenes.dem import dem_info
+
+    path = _tiled_dem(tmp_path / "i.tif", np.ones((40, 50)), Affine(0.5, 0, 10, 0, -0.5, 20))
+    info = dem_info(path)
+    assert info.grid == load_dem(path).grid and info.cells == 2000
+    assert info.overviews == () and "3396190" in info.crs_wkt
+    with pytest.raises(InputError) as err:
+        dem_info(tmp_path / "missing.tif")
+    assert err.value.field == "--dem"

@@ -54,3 +54,29 @@ def test_bad_grid_raises(kwargs):
     base.update(kwargs)
     with pytest.raises(InputError):
         GeoGrid(**base)
+
+
+def test_sample_nearest_against_brute_force_nearest_centre():
+    from landsight.scenes.grid import sample_nearest
+
+    g = GeoGrid(612_000.25, 4_012_000.75, 0.5, 7, 9)
+    values = np.arange(63, dtype=np.float64).reshape(7, 9)
+    rng = np.random.default_rng(3)
+    xmin, ymin, xmax, ymax = g.bounds
+    x = rng.uniform(xmin - 1.0, xmax + 1.0, 500)
+    y = rng.uniform(ymin - 1.0, ymax + 1.0, 500)
+    x[:3] = np.nan  # a missed ray
+    got = sample_nearest(g, values, x, y)
+    xs, ys = g.meshgrid()
+    for i in range(x.size):
+        inside = xmin <= x[i] < xmax and ymin < y[i] <= ymax
+        if not inside:  # also NaN coordinates
+            assert np.isnan(got[i])
+            continue
+        d = np.maximum(np.abs(xs - x[i]), np.abs(ys - y[i]))  # the cell holding the point
+        assert got[i] == values.flat[np.argmin(d)]
+    assert np.isnan(got).sum() > 3 and (~np.isnan(got)).sum() > 200
+    assert sample_nearest(g, values, [xmin + 0.1], [ymax - 0.1], fill=-1.0)[0] == 0.0
+    assert sample_nearest(g, values, [xmax + 0.1], [ymax - 0.1], fill=-1.0)[0] == -1.0
+    with pytest.raises(InputError):
+        sample_nearest(g, values[:3], x, y)

@@ -11,6 +11,7 @@ from landsight.fusion.fuse import fuse_maps
 from landsight.hazard.elevation_map import ElevationMap
 from landsight.hazard.maps import UNKNOWN_BGR, HazardMap
 from landsight.scenes.grid import GeoGrid
+from landsight.studies.figures.colour_bar import BAR_HEIGHT_PX, enlargement
 from landsight.studies.mapfiles import (
     read_elevation_map,
     read_fused_map,
@@ -94,8 +95,19 @@ def test_pngs_are_the_previews(tmp_path):
 
     hm = _hazard()
     img = cv2.imread(str(write_hazard_png(tmp_path / "hazard.png", hm)))
-    np.testing.assert_array_equal(img, hm.preview())
-    assert img[0, 1].tolist() == list(UNKNOWN_BGR)
+    k = enlargement(hm.grid.shape)
+    rows, cols = hm.grid.shape
+    assert k > 1 and img.shape[0] == k * rows + BAR_HEIGHT_PX
+    # the map part is the preview, every cell a k x k square
+    np.testing.assert_array_equal(img[:k * rows:k, :k * cols:k], hm.preview())
+    np.testing.assert_array_equal(img[k - 1:k * rows:k, k - 1:k * cols:k], hm.preview())
+    assert img[0, k].tolist() == list(UNKNOWN_BGR)
+    # the bar below: a left-to-right ramp from black to white, and the UNKNOWN swatch
+    ramp = img[k * rows + 8, :, 0].astype(int)
+    lit = np.flatnonzero((img[k * rows + 8] == img[k * rows + 8, :, :1]).all(axis=1))
+    assert ramp[6] <= 2 and ramp[lit[lit < img.shape[1] - 60].max()] >= 250
+    assert (np.diff(ramp[6:lit[lit < img.shape[1] - 60].max()]) >= 0).all()
+    assert tuple(img[k * rows + 8, -20]) == UNKNOWN_BGR
     fm = fuse_maps([hm], [1.0])
     np.testing.assert_array_equal(cv2.imread(str(write_fused_png(tmp_path / "f.png", fm))),
                                   fm.preview())

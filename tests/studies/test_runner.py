@@ -211,6 +211,13 @@ def test_failed_sample_is_recorded_and_the_rest_go_on(tmp_path, tiny_study):
     assert "broken.tif" in err["error"] and "Traceback" in err["traceback"]
     df = pd.read_csv(out / "manifest.csv")
     assert sorted(df["status"]) == ["done", "failed"]
+    # the failed row has its seed and every resolved parameter too, as the done row
+    fail_row = df[df["status"] == "failed"].iloc[0]
+    params = {c for c in df.columns if c.startswith("param.")}
+    assert fail_row["seed"] == err["seed"] and {"param.sensors.camera.spp",
+                                                "param.terrain.dem"} <= params
+    assert fail_row[sorted(params)].notna().sum() >= 0.8 * len(params)
+    assert fail_row["param.sensors.camera.resolution_px"] == 48
 
 
 def test_replace_deletes_only_what_the_other_study_wrote(tmp_path, capsys, tiny_study):

@@ -1,0 +1,64 @@
+"""``landsight render`` with a lander: the truth channels in image space, the sidecar JSON,
+and bad lander input (exit 2, nothing written)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from landsight.studies.cli import main
+
+SMALL = ["--terrain", "rockfield", "--terrain-size", "64", "--resolution", "24", "--spp", "1",
+         "--seed", "2"]
+
+
+def test_render_with_a_lander_preset_writes_its_truth_per_pixel(variant, tmp_path, capsys):
+    from landsight.hazard.lander import load_lander
+    from landsight.hazard.truth import ground_truth
+    from landsight.renderers.frame import read_frame
+    from landsight.studies import build
+    from landsight.studies.config import TerrainConfig
+
+    out = tmp_path / "o"
+    assert main(["render", *SMALL, "--lander", "apollo-lm", "--out", str(out)]) == 0, \
+        capsys.readouterr().err
+    frame = read_frame(out / "camera.exr")
+    lander = load_lander("apollo-lm")
+    assert frame.metadata["truth"]["lander"] == lander.to_dict()
+    terrain = build.terrain(TerrainConfig(kind="rockfield", size_cells=64, seed=2))
+    truth = ground_truth(terrain, lander)
+    # nearest cell centre of every hit point, by brute force (procedural: no offset)
+    world = frame.position_world_m
+    g = truth.grid
+    col = np.abs(world[..., 0, None] - g.x_centers_m).argmin(-1)
+    row = np.abs(world[..., 1, None] - g.y_centers_m).argmin(-1)
+    want = np.where(truth.unknown[row, col], np.nan, truth.safe[row, col].astype(float))
+    want[~frame.valid] = np.nan
+    np.testing.assert_array_equal(frame.truth_safe, want.astype(np.float32))
+    assert {0.0, 1.0} <= set(np.unique(frame.truth_safe[~np.isnan(frame.truth_safe)]))
+    side = json.loads((out / "camera.json").read_text())
+    assert {"truth_safe", "truth_hazard"} <= set(side["channels"]) and side["seed"] == 2
+
+
+def test_render_without_lander_options_has_no_truth_channels(variant, tmp_path, capsys):
+    from landsight.renderers.frame import read_frame
+
+    out = tmp_path / "o"
+    assert main(["render", *SMALL, "--out", str(out)]) == 0, capsys.readouterr().err
+    frame = read_frame(out / "camera.exr")
+    assert frame.truth_safe is None and "truth" not in frame.metadata
+    out2 = tmp_path / "t"
+    assert main(["render", *SMALL, "--truth-channels", "--out", str(out2)]) == 0
+    with_truth = read_frame(out2 / "camera.exr")
+    assert with_truth.truth_safe is not None
+    assert with_truth.metadata["truth"]["model"] == "contact"
+    np.testing.assert_array_equal(with_truth.dn, frame.dn)  # the image itself is the same
+
+
+def test_bad_lander_option_is_one_line_exit_2_nothing_written(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["render", *SMALL, "--tilt-limit", "95", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--tilt-limit" in err, err
+    assert not out.exists()
