@@ -31,8 +31,8 @@ def test_render_ortho_is_georeferenced_and_matches_the_frame(tmp_path, capsys):
 
     dem, grid = _dem(tmp_path)
     out = tmp_path / "cam"
-    assert main(["render", "--dem", str(dem), "--altitude", "80", "--resolution", "96", "--fov-deg", "45",
-                 "--spp", "2", "--ortho", "--out", str(out)]) == 0
+    assert main(["render", "--dem", str(dem), "--altitude", "80", "--resolution", "96",
+                 "--fov-deg", "45", "--spp", "2", "--ortho", "--out", str(out)]) == 0
     frame = read_frame(out / "camera.exr")
     with rasterio.open(out / "camera_ortho.tif") as ds:
         assert ds.crs.to_epsg() == 32633 and ds.transform == grid.to_affine()
@@ -52,8 +52,8 @@ def test_render_ortho_is_georeferenced_and_matches_the_frame(tmp_path, capsys):
 def test_hazard_tags_sensor_and_altitude_and_fuse_takes_them(tmp_path, capsys):
     dem, grid = _dem(tmp_path)
     cam = tmp_path / "cam"
-    assert main(["render", "--dem", str(dem), "--altitude", "80", "--resolution", "96", "--fov-deg", "45",
-                 "--spp", "2", "--ortho", "--out", str(cam)]) == 0
+    assert main(["render", "--dem", str(dem), "--altitude", "80", "--resolution", "96",
+                 "--fov-deg", "45", "--spp", "2", "--ortho", "--out", str(cam)]) == 0
     hz = tmp_path / "hz"
     assert main(["hazard", "--dem", str(dem), "--image", str(cam / "camera_ortho.tif"),
                  "--sensor", "lidar", "--altitude", "80", "--out", str(hz)]) == 0
