@@ -66,9 +66,14 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
     sdir = Path(sdir)
     seed = sample_seed(config.seed, sample.overrides)
     world = WORLDS.get(config)
+    relative = config
     config = in_world_coordinates(config, world.terrain)
+    # what the config's positions are measured from, in world metres (the record keeps the
+    # config as written; figures add this to draw the target where it was)
+    origin = {"origin_x_m": config.site.target_x_m - relative.site.target_x_m,
+              "origin_y_m": config.site.target_y_m - relative.site.target_y_m}
     if config.descent is not None:
-        return {"seed": seed, "replicate": sample.replicate,
+        return {"seed": seed, "replicate": sample.replicate, "coordinates_origin": origin,
                 **run_descent(config, world, seed, sdir)}
-    return {"seed": seed, "replicate": sample.replicate,
+    return {"seed": seed, "replicate": sample.replicate, "coordinates_origin": origin,
             "metrics": run_step(config, world, seed, sdir)}

@@ -360,6 +360,16 @@ def group_label(keys, values: tuple) -> str:
     return ", ".join(parts)
 
 
+def target_world_m(rec: dict) -> tuple[float, float]:
+    """The sample's site target in world metres: the config's target (metres from the
+    terrain's centre by default) plus the record's ``coordinates_origin`` (absent in
+    records of earlier versions, whose positions were world metres)."""
+    tgt = rec.get("config", {}).get("site", {})
+    origin = rec.get("coordinates_origin", {})
+    return (to_float(tgt.get("target_x_m", 0.0)) + to_float(origin.get("origin_x_m", 0.0)),
+            to_float(tgt.get("target_y_m", 0.0)) + to_float(origin.get("origin_y_m", 0.0)))
+
+
 def lander_footprint_m(config: dict) -> float:
     """The base plate diameter (m) of a sample's lander, from its config."""
     from landsight.studies.config import LanderConfig

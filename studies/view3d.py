@@ -137,6 +137,24 @@ def terrain_view_data(elevation_m: np.ndarray, elevation_grid: GeoGrid, hazard: 
                        footprint_m=float(footprint_m), z_exaggeration=float(z_exaggeration))
 
 
+def local_origin(view: TerrainView) -> tuple[float, float, float]:
+    """The round origin a view is drawn from, metres: whole kilometres below the smallest
+    ``x, y`` where coordinates reach 1e4 m (else 0), and the median elevation rounded to
+    metres where it is beyond 1 km (else 0)."""
+    def below(v: np.ndarray) -> float:
+        lo = float(np.nanmin(v))
+        return float(np.floor(lo / 1e3) * 1e3) if float(np.nanmax(np.abs(v))) >= 1e4 else 0.0
+
+    zmed = float(np.nanmedian(view.z_m))
+    return below(view.x_m), below(view.y_m), float(np.round(zmed)) if abs(zmed) > 1e3 else 0.0
+
+
+def _axis_title(name: str, origin: float) -> str:
+    if not origin:
+        return f"{name} (m)"
+    return f"{name} {'-' if origin > 0 else '+'} {abs(origin):.0f} (m)"
+
+
 def render_terrain_view(view: TerrainView, path: str | Path,
                         window_size: tuple[int, int] = (1200, 860)) -> Path:
     """Render ``view`` off-screen with pyvista and write a PNG.
@@ -149,8 +167,11 @@ def render_terrain_view(view: TerrainView, path: str | Path,
     pv.OFF_SCREEN = True
     path = Path(path)
     ex = view.z_exaggeration
-    zs = view.z_m * ex  # drawn exaggerated; the z axis is not labelled (caption gives range)
-    surf = pv.StructuredGrid(view.x_m, view.y_m, zs)
+    # drawn from a round local origin: VTK draws in float32, which at a real DEM's
+    # projected coordinates (8e6 m on Mars) cannot resolve the terrain at all
+    ox, oy, oz = local_origin(view)
+    zs = (view.z_m - oz) * ex  # exaggerated; the z axis is not labelled (caption: range)
+    surf = pv.StructuredGrid(view.x_m - ox, view.y_m - oy, zs)
     surf.point_data["F-hazard"] = view.hazard.ravel(order="F")
     width = float(np.ptp(view.x_m)) or 1.0
     relief = float(np.ptp(zs))
@@ -169,14 +190,16 @@ def render_terrain_view(view: TerrainView, path: str | Path,
 
         if view.target_xy_m is not None:
             tx, ty = view.target_xy_m
-            tz = view.z_at(tx, ty) * ex
+            tz = (view.z_at(tx, ty) - oz) * ex
+            tx, ty = tx - ox, ty - oy
             _add(pv.Line((tx, ty, tz), (tx, ty, tz + 0.7 * pole_d)), color=TARGET_COLOR,
                  line_width=4)
             _add(pv.Cone(center=(tx, ty, tz + 0.7 * pole_d), direction=(0, 0, -1),
                          height=0.04 * width, radius=0.015 * width), color=TARGET_COLOR)
         if view.site_xy_m is not None:
             sx, sy = view.site_xy_m
-            sz = view.z_at(sx, sy) * ex
+            sz = (view.z_at(sx, sy) - oz) * ex
+            sx, sy = sx - ox, sy - oy
             ring = pv.Circle(radius=max(0.5 * view.footprint_m, 0.01 * width), resolution=72)
             ring = ring.translate((sx, sy, sz + 0.01 * pole_d + 0.1 * relief))
             edges = ring.extract_feature_edges(boundary_edges=True, feature_edges=False,
@@ -185,10 +208,11 @@ def render_terrain_view(view: TerrainView, path: str | Path,
             _add(pv.Line((sx, sy, sz), (sx, sy, sz + pole_d)), color=SITE_COLOR, line_width=5)
             _add(pv.Sphere(radius=0.015 * width, center=(sx, sy, sz + pole_d)),
                  color=SITE_COLOR)
-        pl.show_bounds(bounds=surf.bounds, xtitle="east (m)", ytitle="north (m)", ztitle="",
+        pl.show_bounds(bounds=surf.bounds, xtitle=_axis_title("east", ox),
+                       ytitle=_axis_title("north", oy), ztitle="",
                        show_zaxis=False, show_zlabels=False, color="black", font_size=14,
                        grid=False, location="outer", ticks="outside")
-        cx, cy = float(np.mean(view.x_m)), float(np.mean(view.y_m))
+        cx, cy = float(np.mean(view.x_m)) - ox, float(np.mean(view.y_m)) - oy
         cz = float(np.mean(zs))
         # from the south-east, above: north is away from the viewer, east to the right
         pl.camera_position = [(cx + 0.55 * width, cy - 1.35 * width, cz + 1.0 * width),

@@ -179,7 +179,8 @@ def _run(args) -> int:
         camera_hazard,
         default_intensity_scale,
     )
-    from landsight.scenes.dem import load_dem
+    from landsight.scenes.dem import dem_info, load_dem
+    from landsight.studies.cli.options import HAZARD_BYTES_PER_CELL, require_memory
     from landsight.studies.mapfiles import write_hazard_geotiff, write_hazard_png
 
     lander = lander_from_args(args)
@@ -190,6 +191,10 @@ def _run(args) -> int:
                 fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude)}).altitude_m)
     if sensor == "camera" and args.image is None:
         raise InputError("--sensor", "camera needs --image (the camera's map is the image's)")
+    if Path(args.dem).is_file():  # a missing file is load_dem's one-line error
+        info = dem_info(args.dem)  # the header only: refuse what would not fit, up front
+        require_memory("--dem", HAZARD_BYTES_PER_CELL * info.cells,
+                       f"the T-hazard maps of a {info.grid.rows} x {info.grid.cols} DEM")
     terrain = load_dem(args.dem)
     log.info("DEM %s: %d x %d cells of %g m", args.dem, *terrain.shape,
              terrain.grid.cell_size_m)

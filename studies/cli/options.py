@@ -126,6 +126,9 @@ SCENE_BYTES_PER_CELL = 256
 #: Bytes per cell of the lander-contact truth (surface, pad maxima, tilt, protrusion,
 #: masks, the terrain itself).
 TRUTH_BYTES_PER_CELL = 120
+#: Bytes per DEM cell of ``landsight hazard`` (the DEM, plane-fit sums, slope, roughness,
+#: T and the written channels): 2000^2 cells peaked at 0.45 GB here, rounded up.
+HAZARD_BYTES_PER_CELL = 100
 
 
 def require_memory(option: str, needed_bytes: float, what: str) -> None:

@@ -33,6 +33,7 @@ from landsight.studies.results import (
     group_label,
     lander_footprint_m,
     sweep_roles,
+    target_world_m,
     to_float,
     truthy,
 )
@@ -186,8 +187,8 @@ def figure_descent_tracks(res: StudyResults, out_dir: Path, max_samples: int = 6
         rec = res.records[i]
         steps = res.steps[i]
         cfg = rec.get("config", {})
-        tx = to_float(cfg.get("site", {}).get("target_x_m", steps[0].get("target_x_m")))
-        ty = to_float(cfg.get("site", {}).get("target_y_m", steps[0].get("target_y_m")))
+        tx, ty = target_world_m(rec) if "target_x_m" in cfg.get("site", {}) else (
+            to_float(steps[0].get("target_x_m")), to_float(steps[0].get("target_y_m")))
         found = truthy(steps[-1].get("site.found"))
         safe = truthy(steps[-1].get("site.truly_safe")) if found else None
         n_found += bool(found)

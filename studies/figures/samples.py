@@ -22,6 +22,7 @@ from landsight.studies.results import (
     StudyResults,
     lander_footprint_m,
     sweep_roles,
+    target_world_m,
     to_float,
 )
 
@@ -80,10 +81,8 @@ def _site_markers(rec: dict) -> list:
     cfg = rec.get("config", {})
     site = rec["metrics"].get("site", {})
     marks = []
-    tgt = cfg.get("site", {})
-    if "target_x_m" in tgt:
-        marks.append(Marker(float(tgt["target_x_m"]), float(tgt.get("target_y_m", 0.0)),
-                            kind="target"))
+    tx, ty = target_world_m(rec)
+    marks.append(Marker(tx, ty, kind="target"))
     if site.get("found") and math.isfinite(to_float(site.get("x_m"))):
         marks.append(Marker(to_float(site["x_m"]), to_float(site["y_m"]), kind="site",
                             radius_m=0.5 * lander_footprint_m(cfg)))

@@ -17,7 +17,12 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.studies.figures.item import FigureItem, write_csv
 from landsight.studies.figures.windows import known_bounds
-from landsight.studies.results import StudyResults, lander_footprint_m, to_float
+from landsight.studies.results import (
+    StudyResults,
+    lander_footprint_m,
+    target_world_m,
+    to_float,
+)
 
 
 def _terrain_elevation(rec: dict, sdir: Path):
@@ -93,8 +98,7 @@ def figure_view3d(res: StudyResults, i: int, out_dir: Path) -> FigureItem:
     site = rec["metrics"].get("site", {})
     site_xy = ((to_float(site["x_m"]), to_float(site["y_m"])) if site.get("found")
                and math.isfinite(to_float(site.get("x_m"))) else None)
-    scfg = rec.get("config", {}).get("site", {})
-    target_xy = (to_float(scfg.get("target_x_m", 0.0)), to_float(scfg.get("target_y_m", 0.0)))
+    target_xy = target_world_m(rec)
     foot = lander_footprint_m(rec.get("config", {}))
     unknown = ch.get("unknown", np.zeros_like(ch["H"])) > 0.5
     z, zgrid, cropped = _crop_dem_to_known(z, zgrid, hgrid, unknown,

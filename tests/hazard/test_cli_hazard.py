@@ -194,3 +194,21 @@ then = "SAFE"
     assert main(["hazard", "--dem", str(dem), "--image", str(bad_image), "--out",
                  str(tmp_path / "x")]) == 2
     assert "--image" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def test_a_dem_too_large_for_memory_is_refused_up_front(tmp_path, capsys):
+    import psutil
+    import rasterio
+    from rasterio.transform import from_origin
+
+    side = 60_000  # a sparse file: the header says 3.6e9 posts, nothing is stored
+    with rasterio.open(tmp_path / "huge.tif", "w", driver="GTiff", width=side, height=side,
+                       count=1, dtype="float32", transform=from_origin(0, side, 1, 1),
+                       tiled=True, sparse_ok=True):
+        pass
+    assert 100 * side * side > psutil.virtual_memory().available  # the case is real here
+    assert main(["hazard", "--dem", str(tmp_path / "huge.tif"), "--out",
+                 str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("landsight hazard: error: --dem: ")
+    assert "GiB" in err and not (tmp_path / "o").exists()

@@ -78,3 +78,28 @@ def test_world_coordinates_on_the_terrain_run(tmp_path, variant):
     summary = _run(tmp_path, coordinates='coordinates = "world"',
                    position=f"x_m = {CENTRE[0]}\ny_m = {CENTRE[1]}")
     assert summary.done == 1, summary.failures
+
+
+def test_figures_draw_the_target_where_it_was(tmp_path, variant):
+    """The record says what the config's positions are measured from, so the report's
+    markers (and the 3-D view) put the target at the terrain's centre, not at world 0."""
+    from landsight.studies.figures.samples import _site_markers
+    from landsight.studies.results import target_world_m
+
+    summary = _run(tmp_path, position="x_m = 3.0")
+    assert summary.done == 1, summary.failures
+    rec = _record(tmp_path)
+    assert rec["coordinates_origin"] == {"origin_x_m": CENTRE[0], "origin_y_m": CENTRE[1]}
+    assert target_world_m(rec) == CENTRE
+    (target,) = [m for m in _site_markers(rec) if m.kind == "target"]
+    assert (target.x_m, target.y_m) == CENTRE
+    # records of earlier versions had world positions and no origin
+    old = {k: v for k, v in rec.items() if k != "coordinates_origin"}
+    assert target_world_m(old) == (0.0, 0.0)
+
+
+def test_world_coordinates_record_a_zero_origin(tmp_path, variant):
+    x, y = CENTRE
+    _run(tmp_path, coordinates='coordinates = "world"',
+         position=f"x_m = {x}\ny_m = {y}\n[site]\ntarget_x_m = {x}\ntarget_y_m = {y}")
+    assert _record(tmp_path)["coordinates_origin"] == {"origin_x_m": 0.0, "origin_y_m": 0.0}

@@ -84,6 +84,34 @@ def test_offscreen_render_draws_hazard_unknown_and_site(tmp_path):
     assert orange.sum() > 50
 
 
+def test_projected_coordinates_draw_as_the_same_picture(tmp_path):
+    """At a real DEM's coordinates (8e6 m east, 4.4 km below datum) the view is drawn from a
+    local origin: the picture equals that of the same terrain near the origin."""
+    zgrid = GeoGrid.centered(32, 32, 1.0)
+    far = GeoGrid.centered(32, 32, 1.0, 8_142_580.0, -276_623.0)
+    z = np.hypot(*zgrid.meshgrid()) * 0.1
+    h = np.full((32, 32), 255.0)
+    unk = np.zeros((32, 32), bool)
+    unk[:, :16] = True
+    near_view = view3d.terrain_view_data(z, zgrid, h, unk, zgrid, site_xy_m=(8.0, 0.0),
+                                         target_xy_m=(0.0, 8.0), footprint_m=4.0)
+    far_view = view3d.terrain_view_data(z - 4456.0, far, h, unk, far,
+                                        site_xy_m=(8_142_588.0, -276_623.0),
+                                        target_xy_m=(8_142_580.0, -276_615.0), footprint_m=4.0)
+    assert view3d.local_origin(far_view) == (8_142_000.0, -277_000.0,
+                                             float(np.round(np.median(z) - 4456.0)))
+    assert view3d.local_origin(near_view) == (0.0, 0.0, 0.0)
+    pngs = [tmp_path / "near.png", tmp_path / "far.png"]
+    for v, png in zip((near_view, far_view), pngs, strict=True):
+        ok, why = view3d.render_in_subprocess(v, png, timeout_s=120)
+        if not ok:
+            pytest.skip(f"no off-screen OpenGL here: {why}")
+    a, b = (cv2.imread(str(p)).astype(int) for p in pngs)
+    # the axis labels differ (the far one names its origin); the drawing itself does not
+    body = (slice(0, int(0.7 * a.shape[0])), slice(0, int(0.85 * a.shape[1])))
+    assert np.mean(np.abs(a[body] - b[body]) > 30) < 0.01
+
+
 def test_render_failure_is_a_reason_not_an_exception(tmp_path, monkeypatch):
     z, zgrid, h, unk, hgrid = _hazard_setup()
     v = view3d.terrain_view_data(z, zgrid, h, unk, hgrid)
