@@ -232,6 +232,23 @@ def procedural_overrides(kind: str, grid: GeoGrid, detail: SubDemDetail) -> dict
     return out
 
 
+def refinement_factor(dem_cell_m: float, cell_size_m: float) -> int:
+    """How many times finer ``cell_size_m`` is than a DEM's ``dem_cell_m`` cell (a whole
+    number >= 1, else an :class:`InputError` naming ``terrain.detail_cell_size_m``).
+
+    Checked when a study loads (from the DEM's header) and again when the DEM is refined.
+    """
+    cell_size_m = DETAIL_CELL_RANGE.check(DETAIL_CELL_FIELD, cell_size_m)
+    ratio = dem_cell_m / cell_size_m
+    f = int(round(ratio))
+    if f < 1 or abs(ratio - f) > _FACTOR_TOLERANCE * f:
+        raise InputError(DETAIL_CELL_FIELD,
+                         f"must divide the DEM's {dem_cell_m:g} m cell a whole number of "
+                         f"times (e.g. {dem_cell_m / 2:g} or {dem_cell_m / 4:g}), got "
+                         f"{cell_size_m:g}")
+    return f
+
+
 def refine_dem(terrain: Terrain, cell_size_m: float,
                max_cells: int = MAX_DETAIL_CELLS) -> Terrain:
     """A terrain resampled to cells a whole number of times smaller (module docstring).
@@ -261,14 +278,8 @@ def refine_dem(terrain: Terrain, cell_size_m: float,
     """
     from scipy import ndimage
 
-    cell_size_m = DETAIL_CELL_RANGE.check(DETAIL_CELL_FIELD, cell_size_m)
     h = terrain.grid.cell_size_m
-    ratio = h / cell_size_m
-    f = int(round(ratio))
-    if f < 1 or abs(ratio - f) > _FACTOR_TOLERANCE * f:
-        raise InputError(DETAIL_CELL_FIELD,
-                         f"must divide the DEM's {h:g} m cell a whole number of times (e.g. "
-                         f"{h / 2:g} or {h / 4:g}), got {cell_size_m:g}")
+    f = refinement_factor(h, cell_size_m)
     if f == 1:
         return terrain
     if terrain.rocks.size or terrain.craters.size:

@@ -424,3 +424,8 @@ def check_dem_paths(study: StudyConfig) -> None:
     for dem in sorted(d for d in dems if isinstance(d, str)):
         if not Path(dem).is_file():
             raise InputError("terrain.dem", f"file does not exist: {dem}")
+        if study.terrain.detail_cell_size_m is not None:  # from the header: before any run
+            from landsight.scenes.dem import dem_info
+            from landsight.scenes.detail import refinement_factor
+
+            refinement_factor(dem_info(dem).grid.cell_size_m, study.terrain.detail_cell_size_m)

@@ -48,7 +48,8 @@ def register(subparsers) -> None:
     src = p.add_argument_group("terrain (one of --dem, --terrain)")
     add_terrain_options(src, default_size=512, default_cell_m=0.2)
     src.add_argument("--seed", default="0", metavar="N",
-                     help="procedural terrain seed, >= 0 (default 0)")
+                     help="seed of the procedural terrain, or of the rocks and craters added to a "
+                          "DEM, >= 0 (default 0)")
     add_lander_options(p)
     p.add_argument("--model", default="contact", choices=("contact", "plane-fit"),
                    help="truth model (default contact)")

@@ -78,6 +78,17 @@ def test_a_bad_detail_cell_names_the_key(tmp_path):
     assert err.value.field == "terrain.detail_cell_size_m"
 
 
+def test_a_bad_detail_cell_is_refused_when_the_study_loads(tmp_path):
+    _dem(tmp_path / "dem.tif")
+    (tmp_path / "s.toml").write_text(STUDY.replace("detail_cell_size_m = 0.5",
+                                                   "detail_cell_size_m = 0.3"))
+    with pytest.raises(InputError, match="1 m cell a whole number of times") as err:
+        load_study(tmp_path / "s.toml")  # from the DEM's header, before any sample runs
+    assert err.value.field == "terrain.detail_cell_size_m"
+    (tmp_path / "s.toml").write_text(STUDY)
+    assert load_study(tmp_path / "s.toml").terrain.detail_cell_size_m == 0.5
+
+
 STUDY = """schema_version = 1
 name = "dem-rocks"
 seed = 1
