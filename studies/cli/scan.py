@@ -52,6 +52,7 @@ from landsight.studies.cli.sections import (
     terrain_section,
 )
 from landsight.studies.config import (
+    CameraConfig,
     LidarConfig,
     RadarConfig,
     SpacecraftConfig,
@@ -91,6 +92,10 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                       "shading normals of the mesh: smooth or faceted (the range and the "
                       "return power use the geometric face normal either way)",
                       "smooth|faceted")
+    t.add_argument("--albedo", default=None, metavar="A|PATH",
+                   help="surface albedo the return power scales with: a number in [0, 1] "
+                        "(default 0.25), or PATH of a one-band albedo raster in the DEM's "
+                        "CRS, resampled onto its grid (as render's --albedo)")
     s = p.add_argument_group("pose")
     s.add_argument("--altitude", default=str(DEFAULT_ALTITUDE_M[sensor]), metavar="M",
                    help="sensor height above the terrain's median elevation, metres, > 0 "
@@ -190,6 +195,8 @@ class ScanRequest:
     threads: int | None
     normals: str = "smooth"
     body: str = DEFAULT_BODY  # recorded with the scan (scenes.body)
+    albedo: float = 0.25
+    albedo_map: str | None = None  # an albedo raster, read onto the terrain's grid
 
 
 def parse_request(args: argparse.Namespace) -> ScanRequest:
@@ -248,7 +255,20 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
                        variant=getattr(args, "variant", None), threads=threads,
                        normals=fill(SurfaceConfig, {"normals": ("--normals",
                                                                 args.normals)}).normals,
-                       body=body_for(args.body, terrain.dem, "--body").name)
+                       body=body_for(args.body, terrain.dem, "--body").name,
+                       **_albedo(args))
+
+
+def _albedo(args: argparse.Namespace) -> dict:
+    """``--albedo A|PATH`` as ScanRequest fields; a number is checked by the camera
+    section's range (the same [0, 1] as render's)."""
+    from landsight.studies.cli.render import albedo_option
+
+    scalar, path = albedo_option(getattr(args, "albedo", None))
+    out: dict = {"albedo_map": path}
+    if scalar is not None:
+        out["albedo"] = fill(CameraConfig, {"albedo": ("--albedo", scalar)}).albedo
+    return out
 
 
 def map_cell_m(req: ScanRequest, terrain_cell_m: float) -> float:
@@ -296,7 +316,10 @@ def _run(args: argparse.Namespace) -> int:
     _backend(req)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
-        ts = build_scene(terrain, surface=Surface(normals=req.normals), skirt=skirt)
+        surface = Surface(albedo=req.albedo, normals=req.normals)
+        if req.albedo_map is not None:
+            surface = build.with_albedo_map(surface, req.albedo_map, terrain, field="--albedo")
+        ts = build_scene(terrain, surface=surface, skirt=skirt)
         scan_fn = scan_lidar if req.sensor == "lidar" else scan_radar
         scan = scan_fn(ts, pose, req.model, seed=req.seed)
     scan.metadata["body"] = req.body  # provenance only: a range scan needs no sun

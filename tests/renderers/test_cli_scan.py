@@ -133,3 +133,34 @@ def test_range_mode_choices_are_the_models_and_hyphenated(tmp_path, capsys):
         main(["scan", "radar", "--range-mode", "leading_edge", *SMALL, "--out", str(out)])
     assert exc.value.code == 2 and not out.exists()
     assert "leading-edge" in capsys.readouterr().err
+
+
+def test_albedo_scales_the_return_power_not_the_range(tmp_path, capsys):
+    """Lambertian returns: power proportional to albedo (closed form), a map of a constant
+    value the same as that number, and the ranges untouched."""
+    import rasterio
+    from affine import Affine
+
+    from landsight.core.exr import read_exr
+
+    base = ["scan", "lidar", "--terrain", "flat", "--terrain-size", "64", "--altitude", "60"]
+    for name, albedo in (("a", "0.25"), ("b", "0.5")):
+        assert main([*base, "--albedo", albedo, "--out", str(tmp_path / name)]) == 0
+    # the flat terrain's 64 x 64 cells of 0.5 m, centred on the world origin, at 0.5 albedo
+    with rasterio.open(tmp_path / "albedo.tif", "w", driver="GTiff", width=64, height=64,
+                       count=1, dtype="float32",
+                       transform=Affine(0.5, 0, -16.0, 0, -0.5, 16.0)) as ds:
+        ds.write(np.full((64, 64), 0.5, np.float32), 1)
+    assert main([*base, "--albedo", str(tmp_path / "albedo.tif"), "--out",
+                 str(tmp_path / "m")]) == 0
+    (a, _), (b, _), (m, _) = (read_exr(tmp_path / n / "lidar.exr") for n in "abm")
+    v = (a["valid"] > 0) & (b["valid"] > 0)
+    assert v.mean() > 0.9
+    np.testing.assert_allclose(b["intensity"][v], 2.0 * a["intensity"][v], rtol=1e-5)
+    np.testing.assert_array_equal(a["range"], b["range"])
+    np.testing.assert_allclose(m["intensity"][v], b["intensity"][v], rtol=1e-5)
+    capsys.readouterr()
+    assert main([*base, "--albedo", "3", "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "landsight scan: error: --albedo: must be in [0, 1], got 3"
+    assert not (tmp_path / "bad").exists()
