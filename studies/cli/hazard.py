@@ -207,33 +207,35 @@ def _run(args) -> int:
     # a DEM tagged lidar or radar is that sensor's map; the camera's map gets its own tag
     dem_sensor = sensor if sensor in ("lidar", "radar") else "dem"
     tags = {} if altitude is None else {"altitude_m": altitude}
-    lidar = active_sensor_hazard(terrain.elevation_m, terrain.nodata_mask, grid, lander=lander,
+    dem_map = active_sensor_hazard(terrain.elevation_m, terrain.nodata_mask, grid, lander=lander,
                                  rule_base=rules, window_m=window, roughness=args.roughness,
                                  sensor=dem_sensor)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError("--out", f"'{out}' exists and is not a folder")
-    why = window_warning(lidar.metadata["window_cells"], grid.cell_size_m,
+    why = window_warning(dem_map.metadata["window_cells"], grid.cell_size_m,
                          window or lander.footprint_m,
                          "lander footprint" if window is None else "--window")
     if why:
         log.warning("%s", why)
-    channels = {"T": lidar.value, "slope_deg": lidar.layers["slope_deg"],
-                "roughness_m": lidar.layers["roughness_m"],
-                "unknown": lidar.unknown.astype(np.float32)}
+    channels = {"T": dem_map.value, "slope_deg": dem_map.layers["slope_deg"],
+                "roughness_m": dem_map.layers["roughness_m"],
+                "unknown": dem_map.unknown.astype(np.float32)}
     elevation = np.where(terrain.nodata_mask, np.nan, terrain.elevation_m).astype(np.float32)
     if dem_sensor != "dem":  # what a sensor's map carries in a study (fuse's ground height)
         channels["elevation_m"] = elevation
     meta = {"grid": grid.to_dict(), "sensor": dem_sensor, "value_channel": "T",
-            "metadata": dict(lidar.metadata, dem=str(args.dem), **tags)}
+            "metadata": dict(dem_map.metadata, dem=str(args.dem), **tags)}
     crs = terrain.metadata.get("crs_wkt") or None
     if crs:  # travels with hazard.exr, so that `landsight fuse` georeferences fused.tif
         meta["metadata"]["crs_wkt"] = crs
     summary = {"exr": str(out / "hazard.exr"), "png": str(out / "hazard.png"),
                "tif": str(out / "hazard.tif"),
                "rows": grid.rows, "cols": grid.cols, "cell_size_m": grid.cell_size_m,
-               "coverage": lidar.coverage, "n_no_rule_fired": lidar.metadata["n_no_rule_fired"],
-               "mean_T": float(lidar.value[lidar.known].mean()) if lidar.known.any() else None}
+               "coverage": dem_map.coverage,
+               "n_no_rule_fired": dem_map.metadata["n_no_rule_fired"],
+               "mean_T": (float(dem_map.value[dem_map.known].mean()) if dem_map.known.any()
+                          else None)}
     if args.image is not None:
         gray, unk, img_grid = read_image(Path(args.image), grid)
         scale = default_intensity_scale(gray, unk)
@@ -250,10 +252,7 @@ def _run(args) -> int:
         channels["intensity_std"] = std
         meta["camera"] = dict(cam.metadata, image=str(args.image), image_grid=img_grid.to_dict(),
                               resample=method)
-        camera_png = HazardMap(value=on_dem.value, unknown=on_dem.unknown, grid=grid,
-                               sensor="camera")
         summary["camera_coverage"] = on_dem.coverage
-        summary["png_camera"] = str(out / "hazard_camera.png")
         # the camera's own map, tagged, for fuse (hazard.exr itself with --sensor camera)
         camera_channels = {"T": t_cam, "intensity_std": std, "elevation_m": elevation,
                            "unknown": on_dem.unknown.astype(np.float32)}
@@ -265,19 +264,22 @@ def _run(args) -> int:
                                unknown=on_dem.unknown, sensor="camera",
                                metadata=camera_meta["metadata"])
         if sensor == "camera":
-            channels, meta, lidar = camera_channels, camera_meta, camera_map
+            channels, meta = camera_channels, camera_meta
             summary.update(coverage=on_dem.coverage, mean_T=float(
                 on_dem.value[on_dem.known].mean()) if on_dem.known.any() else None)
         else:
             summary["exr_camera"] = str(out / "hazard_camera.exr")
+            summary["png_camera"] = str(out / "hazard_camera.png")
+    # hazard.exr's map: the DEM's, or with --sensor camera the image's
+    main_map = camera_map if sensor == "camera" else dem_map
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed command creates nothing
     write_exr(out / "hazard.exr", channels, meta)
-    write_hazard_png(out / "hazard.png", lidar)
-    write_hazard_geotiff(out / "hazard.tif", lidar, crs=crs)
+    write_hazard_png(out / "hazard.png", main_map)
+    write_hazard_geotiff(out / "hazard.tif", main_map, crs=crs)
     if args.image is not None and sensor != "camera":
         write_exr(out / "hazard_camera.exr", camera_channels, camera_meta)
-        write_hazard_png(out / "hazard_camera.png", camera_png, title="camera T-hazard")
+        write_hazard_png(out / "hazard_camera.png", camera_map, title="camera T-hazard")
     print(f"landsight hazard: {grid.rows} x {grid.cols} cells of {grid.cell_size_m:g} m, "
-          f"coverage {lidar.coverage:.1%} -> {out / 'hazard.exr'}")
+          f"coverage {main_map.coverage:.1%} -> {out / 'hazard.exr'}")
     print(json.dumps(summary))
     return 0

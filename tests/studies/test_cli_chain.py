@@ -4,6 +4,7 @@ fuse on a study sample's folder reproduces the sample's own fused map."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -81,6 +82,11 @@ def test_hazard_tags_sensor_and_altitude_and_fuse_takes_them(tmp_path, capsys):
     ch2, meta2 = read_exr(hc / "hazard.exr")
     assert meta2["sensor"] == "camera"
     np.testing.assert_array_equal(ch2["T"], cch["T"])
+    # the summary names only files that exist
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    named = [v for k, v in summary.items() if k in ("exr", "png", "tif", "exr_camera",
+                                                      "png_camera")]
+    assert "png_camera" not in summary and all(Path(v).is_file() for v in named)
 
 
 def test_untagged_dem_map_is_refused_by_fuse_with_the_fix(tmp_path, capsys):
