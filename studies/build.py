@@ -167,9 +167,12 @@ def optics(cc: CameraConfig, seed: int) -> Optics | None:
 
 
 def lidar(lc: LidarConfig, **extra) -> LidarModel:
-    """A square flash lidar of ``beams`` x ``beams`` (``extra``: further model fields the
-    study config does not have, e.g. the CLI's ``rows``, ``cols`` or ``jitter_deg``)."""
-    fields = {"rows": lc.beams, "cols": lc.beams, "fov_x_deg": lc.fov_deg,
+    """A flash lidar of ``beams`` x ``beams`` or ``[rows, cols]`` (``extra``: further
+    model fields the study config does not have, e.g. ``jitter_deg``)."""
+    from landsight.studies.config_sensors import beam_grid
+
+    rows, cols = beam_grid(lc)
+    fields = {"rows": rows, "cols": cols, "fov_x_deg": lc.fov_deg,
               "fov_y_deg": lc.fov_deg, "divergence_mrad": lc.divergence_mrad,
               "subrays": lc.subrays, "range_mode": lc.range_mode, "noise_m": lc.noise_m}
     return LidarModel(**{**fields, **extra})
@@ -177,7 +180,10 @@ def lidar(lc: LidarConfig, **extra) -> LidarModel:
 
 def radar(rc: RadarConfig, **extra) -> RadarModel:
     """A radar of ``beams`` x ``beams`` wide beams (``extra`` as for :func:`lidar`)."""
-    fields = {"rows": rc.beams, "cols": rc.beams, "fov_x_deg": rc.fov_deg,
+    from landsight.studies.config_sensors import beam_grid
+
+    rows, cols = beam_grid(rc)
+    fields = {"rows": rows, "cols": cols, "fov_x_deg": rc.fov_deg,
               "fov_y_deg": rc.fov_deg, "beamwidth_deg": rc.beamwidth_deg,
               "subrays": rc.subrays, "range_mode": rc.range_mode, "noise_m": rc.noise_m}
     return RadarModel(**{**fields, **extra})

@@ -357,7 +357,9 @@ class StudyConfig(Strict):
     schema_version: Literal[1] = SCHEMA_VERSION
     name: Annotated[str, Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.-]+$")] = (
         "study")
-    seed: Annotated[int, Field(ge=0)] = 0
+    #: The study's seed: every sample's and sensor's random numbers derive from it
+    #: (:func:`landsight.core.rng.derived_seed`); the terrain's range.
+    seed: Annotated[int, Field(ge=0, lt=2**32)] = 0
     #: The sensors that image each step: built-ins and installed plugin sensors
     #: (:func:`landsight.studies.config_sensors.sensor_names`).
     suite: list[str] = list(SENSOR_NAMES)

@@ -17,6 +17,7 @@ import itertools
 from typing import Any
 
 from landsight.studies.config import RangeSpec, StudyConfig
+from landsight.studies.config_sensors import beam_grid
 
 
 def _values(study: StudyConfig, key: str, base: Any, numeric: bool = True) -> list:
@@ -105,7 +106,10 @@ def check_samples(study: StudyConfig) -> None:
         sc = getattr(study.sensors, sensor)
         beams = _values(study, f"sensors.{sensor}.beams", sc.beams)
         subrays = _values(study, f"sensors.{sensor}.subrays", sc.subrays)
-        n = max((b for b in beams if isinstance(b, int)), default=sc.beams)
+        grids = [(b, b) if isinstance(b, int) else tuple(b) for b in beams
+                 if isinstance(b, int) or (isinstance(b, list | tuple) and len(b) == 2
+                                           and all(isinstance(v, int) for v in b))]
+        rows, cols = max(grids, key=lambda g: g[0] * g[1], default=beam_grid(sc))
         k = max((s for s in subrays if isinstance(s, int)), default=sc.subrays)
-        require_memory(f"sensors.{sensor}.subrays", BEAM_RAY_BYTES * n * n * k,
-                       f"casting {n} x {n} {sensor} beams of {k} sub-rays")
+        require_memory(f"sensors.{sensor}.subrays", BEAM_RAY_BYTES * rows * cols * k,
+                       f"casting {rows} x {cols} {sensor} beams of {k} sub-rays")

@@ -13,7 +13,7 @@ from landsight.fusion.site import ALTERNATIVES_RANGE, CERTAINTY_STEP_RANGE, SITE
 from landsight.hazard.lander import FOOTPRINT_M_RANGE
 from landsight.hazard.landing import MARGIN_M_RANGE, THRESHOLD_RANGE
 from landsight.renderers.backend import THREADS_RANGE
-from landsight.renderers.beam_sensor import BEAM_SEED_RANGE, FIELD_RANGES
+from landsight.renderers.beam_sensor import FIELD_RANGES
 from landsight.studies.config_types import Strict, within
 
 #: Map panels a report draws (each a figure of one sample's maps).
@@ -45,11 +45,10 @@ class HazardOptions(Strict):
 
 
 class ScanOptions(Strict):
-    """``scan``'s beam grid (``--beams N|RxC``) and noise seed."""
+    """``scan``'s beam grid (``--beams N|RxC``), each side in the beam models' range."""
 
     rows: within(FIELD_RANGES["rows"], int) | None = None
     cols: within(FIELD_RANGES["cols"], int) | None = None
-    seed: within(BEAM_SEED_RANGE, int) = 0
 
 
 class ReportOptions(Strict):

@@ -130,7 +130,10 @@ class CameraConfig(Strict):
 class LidarConfig(Strict):
     """The lidar (:class:`landsight.renderers.lidar.LidarModel`; its ranges and defaults)."""
 
-    beams: within(BEAM_RANGES["rows"]) = default_of(LidarModel, "rows")
+    #: Beams per side, or ``[rows, cols]``.
+    beams: within(BEAM_RANGES["rows"]) | Annotated[list[within(BEAM_RANGES["rows"])],
+                                                   Field(min_length=2, max_length=2)] = (
+        default_of(LidarModel, "rows"))
     fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
     divergence_mrad: within(DIVERGENCE_MRAD_RANGE, float) = default_of(LidarModel,
                                                                        "divergence_mrad")
@@ -138,6 +141,10 @@ class LidarConfig(Strict):
     noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(LidarModel, "noise_m")
     range_mode: Literal[LidarModel.RANGE_MODES] = default_of(LidarModel, "range_mode")
     cell_size_m: within(MAP_CELL_M_RANGE, float) | None = None
+    #: How the points of one elevation cell combine (:func:`landsight.hazard.
+    #: elevation_map.grid_points`), and whether enclosed UNKNOWN holes are filled.
+    reducer: Literal["mean", "min", "max"] = "mean"
+    fill_holes: bool = False
     mount: MountConfig = MountConfig()
     #: Roughness beyond what the range noise explains (hazard.noise_roughness); false:
     #: the plain largest residual, the paper's reading.
@@ -149,7 +156,7 @@ class LidarConfig(Strict):
         # the former name is refused naming the new one, not read as it (one spelling)
         if isinstance(data, dict) and "return_mode" in data:
             raise InputError("return_mode", "is no longer a key: use sensors.lidar.range_mode")
-        return data
+        return _check_beams(data)
 
     @model_validator(mode="after")
     def _rays(self) -> LidarConfig:
@@ -159,15 +166,27 @@ class LidarConfig(Strict):
 class RadarConfig(Strict):
     """The radar (:class:`landsight.renderers.radar.RadarModel`; its ranges and defaults)."""
 
-    beams: within(BEAM_RANGES["rows"]) = default_of(RadarModel, "rows")
+    #: Beams per side, or ``[rows, cols]``.
+    beams: within(BEAM_RANGES["rows"]) | Annotated[list[within(BEAM_RANGES["rows"])],
+                                                   Field(min_length=2, max_length=2)] = (
+        default_of(RadarModel, "rows"))
     fov_deg: within(BEAM_RANGES["fov_x_deg"], float) | None = None
     beamwidth_deg: within(BEAMWIDTH_DEG_RANGE, float) = default_of(RadarModel, "beamwidth_deg")
     subrays: within(BEAM_RANGES["subrays"]) = default_of(RadarModel, "subrays")
     noise_m: within(BEAM_RANGES["noise_m"], float) = default_of(RadarModel, "noise_m")
     range_mode: Literal[RadarModel.RANGE_MODES] = default_of(RadarModel, "range_mode")
     cell_size_m: within(MAP_CELL_M_RANGE, float) | None = None
+    #: How the points of one elevation cell combine (:func:`landsight.hazard.
+    #: elevation_map.grid_points`), and whether enclosed UNKNOWN holes are filled.
+    reducer: Literal["mean", "min", "max"] = "mean"
+    fill_holes: bool = False
     mount: MountConfig = MountConfig()
     roughness_beyond_noise: bool = True
+
+    @model_validator(mode="before")
+    @classmethod
+    def _beams(cls, data):
+        return _check_beams(data)
 
     @model_validator(mode="after")
     def _rays(self) -> RadarConfig:
@@ -177,9 +196,35 @@ class RadarConfig(Strict):
 def _beam_rays(section):
     """A beam sensor's ``beams^2 * subrays`` must fit one Dr.Jit launch (its model checks
     the same; here it is refused when the study loads)."""
-    n, k = section.beams, section.subrays
-    check_ray_count("subrays", n * n * k, f"{n} x {n} beams x {k} sub-rays")
+    (rows, cols), k = beam_grid(section), section.subrays
+    check_ray_count("subrays", rows * cols * k, f"{rows} x {cols} beams x {k} sub-rays")
     return section
+
+
+def _check_beams(data):
+    """``beams``: a side or ``[rows, cols]``, each an integer in the model's range; refused
+    in one line naming both forms (before pydantic's error per union branch)."""
+    if not isinstance(data, dict) or "beams" not in data:
+        return data
+    b = data["beams"]
+    bounds = BEAM_RANGES["rows"]
+    sides = list(b) if isinstance(b, list | tuple) else [b]
+    ok = isinstance(b, list | tuple) == (len(sides) == 2) and len(sides) in (1, 2)
+    for v in sides if ok else ():
+        try:
+            ok = ok and isinstance(v, int) and bounds.check_integer("beams", v) == v
+        except InputError:
+            ok = False
+    if not ok:
+        raise InputError("beams", f"must be an integer in {BEAM_RANGES['rows'].describe()} "
+                                  f"or [rows, cols] of such integers, got {b!r}")
+    return data
+
+
+def beam_grid(section) -> tuple[int, int]:
+    """``(rows, cols)`` of a beam sensor section's ``beams`` (a side or ``[rows, cols]``)."""
+    b = section.beams
+    return (b, b) if isinstance(b, int) else (int(b[0]), int(b[1]))
 
 
 class SensorsConfig(Strict):

@@ -13,6 +13,7 @@ Every product is written atomically into the sample folder (see :mod:`landsight.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from landsight.core.rng import derived_seed
@@ -20,9 +21,10 @@ from landsight.scenes.terrain import Terrain
 from landsight.studies.config import StudyConfig
 from landsight.studies.descent import run_descent
 from landsight.studies.provenance import canonical_json
+from landsight.studies.sensors import SensorProducts
 from landsight.studies.step import run_step
 from landsight.studies.sweep import Sample
-from landsight.studies.world import WORLDS
+from landsight.studies.world import WORLDS, World
 
 #: Swept keys that change what is done with the sensors' data, not the data itself:
 #: samples that differ only in these share every random number (common random
@@ -77,3 +79,39 @@ def run_sample(sample: Sample, sdir: Path) -> dict:
                 **run_descent(config, world, seed, sdir)}
     return {"seed": seed, "replicate": sample.replicate, "coordinates_origin": origin,
             "metrics": run_step(config, world, seed, sdir)}
+
+
+@dataclass(frozen=True, eq=False)
+class SensedSample:
+    """What the sensing of a one-sample run gave (:func:`sense_one_sample`).
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The config in world coordinates (:func:`in_world_coordinates`).
+    world : World
+        Its world (terrain, scene, lander; the truth on first use).
+    seed : int
+        The sample's seed (:func:`sample_seed`).
+    products : list of SensorProducts
+        One per sensor of the suite, in its order.
+    """
+
+    config: StudyConfig
+    world: World
+    seed: int
+    products: list[SensorProducts]
+
+
+def sense_one_sample(config: StudyConfig, out: Path | None) -> SensedSample:
+    """The sensing of the only sample of a study of ``config`` (its sweep is ignored):
+    the same world, seed, pose, sensors and writer as that sample's first step in
+    ``landsight run``, so that the files under ``out`` are bit-identical to the sample's
+    (``render`` and ``scan`` are this run; ``out`` None writes nothing)."""
+    from landsight.studies.step import sense_suite
+
+    config = config.model_copy(update={"sweep": {}})
+    seed = sample_seed(config.seed, {})
+    world = WORLDS.get(config)
+    config = in_world_coordinates(config, world.terrain)
+    return SensedSample(config, world, seed, sense_suite(config, world, seed, out))

@@ -16,7 +16,7 @@ from landsight.scenes.grid import GeoGrid
 from landsight.scenes.pose import Attitude, Pose
 from landsight.scenes.terrain import Terrain
 from landsight.studies.config import StudyConfig
-from landsight.studies.sensors import build_sensors, write_products
+from landsight.studies.sensors import SensorProducts, build_sensors, write_products
 from landsight.studies.world import World
 
 
@@ -62,6 +62,33 @@ def spacecraft_pose(config: StudyConfig, terrain: Terrain, seed: int) -> Pose:
     return Pose(sc.x_m, sc.y_m, ground_z + sc.altitude_m, att)
 
 
+def sense_suite(config: StudyConfig, world: World, seed: int,
+                out: Path | None) -> list[SensorProducts]:
+    """Every sensor of the suite images ``world`` from the spacecraft's pose of sample
+    ``seed``, and its declared products are written into ``out`` (created when the first
+    sensor has sensed; None: nothing written). What a study's step and the commands that
+    sense (``render``, ``scan``) run, so that both write the same files.
+
+    Returns
+    -------
+    list of SensorProducts
+        One per sensor, in the suite's order.
+    """
+    pose = spacecraft_pose(config, world.terrain, seed)
+    crs = world.terrain.metadata.get("crs_wkt") or None  # None: a procedural (local) frame
+    sensed = []
+    for sensor in build_sensors(config):
+        # by the sensor's name, not its place in the suite: the same sensor frame in
+        # every suite that contains it (common random numbers)
+        products = sensor.sense(world, pose, derived_seed(seed, "sensor", sensor.name))
+        if out is not None:
+            Path(out).mkdir(parents=True, exist_ok=True)  # a failed sense creates nothing
+            write_products(products, sensor.file_names(), Path(out),
+                           config.output.exr_compression, crs)
+        sensed.append(products)
+    return sensed
+
+
 def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
     """One imaging step: every sensor of the suite images the terrain, maps are fused, a
     site is chosen and everything is scored against the truth. Products go into ``out``.
@@ -92,19 +119,13 @@ def run_step(config: StudyConfig, world: World, seed: int, out: Path) -> dict:
     from landsight.studies.targets import draw_targets, summarise
 
     terrain, lander, truth = world.terrain, world.lander, world.truth
-    sc_pose = spacecraft_pose(config, terrain, seed)
     crs = terrain.metadata.get("crs_wkt") or None  # None: a procedural (local) frame
     compression = config.output.exr_compression
-    inputs, frame, shadow_maps = [], None, []
-    for sensor in build_sensors(config):
-        # by the sensor's name, not its place in the suite: the same sensor frame in
-        # every suite that contains it (common random numbers)
-        products = sensor.sense(world, sc_pose, derived_seed(seed, "sensor", sensor.name))
-        write_products(products, sensor.file_names(), out, compression, crs)
-        inputs.append(products.fusion)
-        if products.shadow_frame is not None:  # an image sensor: its shadow errors too
-            shadow_maps.append(sensor.name)
-            frame = products.shadow_frame if frame is None else frame
+    sensed = sense_suite(config, world, seed, out)
+    inputs = [products.fusion for products in sensed]
+    # an image sensor's frame: its shadow errors too
+    shadow_maps = [p.sensor for p in sensed if p.shadow_frame is not None]
+    frame = next((p.shadow_frame for p in sensed if p.shadow_frame is not None), None)
     fc = config.fusion
     fused = fuse_sensors(inputs, form=config.rules.fusion_form, placement=fc.placement,
                          methods=fc.resample, cell_size_m=fc.cell_size_m,

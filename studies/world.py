@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict
@@ -65,19 +66,29 @@ class WorldConfig(BaseModel):
 
 @dataclass(frozen=True, eq=False)
 class World:
-    """What every imaging step of a sample shares: the world and its ground truth."""
+    """What every imaging step of a sample shares: the world and its ground truth.
+
+    The truth is computed on first use and kept: a command that only ranges the world
+    (``landsight scan``) does not pay for it.
+    """
 
     terrain: Terrain
     scene: TerrainScene
     lander: LanderSpec
-    truth: TruthMaps
+    truth_model: str = "contact"
+
+    @cached_property
+    def truth(self) -> TruthMaps:
+        """The lander-contact (or plane-fit) truth of the terrain for the lander."""
+        from landsight.hazard.truth import ground_truth
+
+        return ground_truth(self.terrain, self.lander, model=self.truth_model)
 
 
 def build_world(config: StudyConfig, window=None) -> World:
     """Terrain, Mitsuba scene (with the config's sun) and ground truth of a sample;
     ``window`` (a :class:`landsight.scenes.dem_window.DemWindow`): the part of a large DEM
     to read, its skirt in the scene (the truth is the window's only)."""
-    from landsight.hazard.truth import ground_truth
     from landsight.renderers.scene import build_scene
 
     config = resolve_study(config)
@@ -86,8 +97,7 @@ def build_world(config: StudyConfig, window=None) -> World:
     ts = build_scene(terrain, build.sun(config.sun, config.body),
                      build.surface(config.surface, terrain),
                      skirt=None if window is None else window.skirt)
-    return World(terrain=terrain, scene=ts, lander=lander,
-                 truth=ground_truth(terrain, lander, model=config.truth))
+    return World(terrain=terrain, scene=ts, lander=lander, truth_model=config.truth)
 
 
 class WorldMemo(threading.local):

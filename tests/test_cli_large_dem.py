@@ -80,13 +80,17 @@ def test_a_small_dem_renders_as_before(variant, tmp_path, capsys):
     altitude above the median elevation, no skirt."""
     import drjit as dr
 
+    from landsight.core.rng import derived_seed
     from landsight.renderers.camera import render_frame
     from landsight.renderers.frame import read_frame
     from landsight.renderers.scene import build_scene
     from landsight.scenes.dem import load_dem
     from landsight.scenes.pose import Attitude, Pose
+    from landsight.studies import build
+    from landsight.studies.body_defaults import resolve_study
     from landsight.studies.cli import build_parser
-    from landsight.studies.cli.render import parse_request, scene_surface
+    from landsight.studies.cli.render import study_config
+    from landsight.studies.pipeline import sample_seed
 
     dem = _write(tmp_path / "small.tif", 300, cell=0.5)
     argv = ["render", "--dem", str(dem), "--altitude", "40", "--pitch", "10", "--resolution",
@@ -95,13 +99,17 @@ def test_a_small_dem_renders_as_before(variant, tmp_path, capsys):
     try:
         assert main(argv) == 0, capsys.readouterr().err
         cli = read_frame(tmp_path / "cli" / "camera.exr")
-        req = parse_request(build_parser().parse_args(argv))
+        config = resolve_study(study_config(build_parser().parse_args(argv)))
+        cc = config.sensors.camera
         whole = load_dem(dem)
         cx, cy = whole.grid.center_m
         pose = Pose(cx, cy, float(np.median(whole.elevation_m)) + 40.0, Attitude(0, 10, 0))
         dr.set_thread_count(1)
-        ref = render_frame(build_scene(whole, req.sun, scene_surface(req, whole)), req.camera,
-                           pose, sensor=req.sensor, settings=req.settings)
+        seed = derived_seed(sample_seed(config.seed, {}), "sensor", "camera")
+        ref = render_frame(build_scene(whole, build.sun(config.sun, config.body),
+                                       build.surface(config.surface, whole)),
+                           build.camera(cc), pose, sensor=build.sensor(cc),
+                           settings=build.render_settings(cc, seed))
     finally:
         dr.set_thread_count(before)
     assert Pose.from_dict(cli.metadata["pose"]).position == pytest.approx(pose.position,
@@ -113,15 +121,17 @@ def test_a_small_dem_renders_as_before(variant, tmp_path, capsys):
 
 def test_a_view_past_the_dem_is_a_stated_crop(variant, tmp_path, capsys):
     dem = _write(tmp_path / "small.tif", 200, cell=0.5)
-    rc = main(["render", "--dem", str(dem), "--pitch", "45", "--resolution", "24", "--spp",
-               "1", "--out", str(tmp_path / "o")])
+    # 49 m up over the centre, 45 deg north: the boresight meets the ground 1 m short of
+    # the DEM's northern edge, the upper part of the image past it
+    rc = main(["render", "--dem", str(dem), "--altitude", "49", "--pitch", "45",
+               "--resolution", "24", "--spp", "1", "--out", str(tmp_path / "o")])
     assert rc == 0
     err = capsys.readouterr().err.strip().splitlines()
     warned = [ln for ln in err if "of the camera's ground footprint falls off the terrain" in ln]
     assert len(warned) == 1 and warned[0].startswith("landsight render: warning: ")
-    # nadir at the default altitude: the footprint is 95 % of the terrain, nothing said
-    assert main(["render", "--dem", str(dem), "--resolution", "24", "--spp", "1",
-                 "--out", str(tmp_path / "n")]) == 0
+    # nadir at the same altitude: the footprint lies on the terrain, nothing said
+    assert main(["render", "--dem", str(dem), "--altitude", "49", "--resolution", "24",
+                 "--spp", "1", "--out", str(tmp_path / "n")]) == 0
     assert "falls off" not in capsys.readouterr().err
 
 
@@ -136,7 +146,7 @@ def test_scan_of_a_large_dem_reads_a_window(variant, tmp_path, capsys):
     assert rc == 0, err
     from landsight.studies.mapfiles import read_elevation_map
 
-    z, unknown, grid = read_elevation_map(out / "elevation.tif")
+    z, unknown, grid = read_elevation_map(out / "lidar_elevation.tif")
     whole = load_dem(dem)
     cx, cy = whole.grid.center_m
     assert abs(grid.center_m[0] - cx) < 2.0 and abs(grid.center_m[1] - cy) < 2.0

@@ -30,11 +30,19 @@ def test_render_writes_exactly_exr_and_png(variant, tmp_path, capsys):
     rc = main(["render", "--terrain", "rockfield", *SMALL, "--sun-elevation", "25",
                "--sun-azimuth", "300", "--seed", "4", "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
-    assert sorted(p.name for p in out.iterdir()) == ["camera.exr", "camera.json", "camera.png"]
+    # the camera's products in a study sample (studies.sensors.camera)
+    assert sorted(p.name for p in out.iterdir()) == ["camera.exr", "camera.json", "camera.png",
+                                                     "camera_hazard.exr"]
     frame = read_frame(out / "camera.exr")
-    assert frame.shape == (24, 24) and frame.valid.all()  # default altitude: all terrain
+    assert frame.shape == (24, 24) and frame.valid.all()  # the study's 200 m: all terrain
     meta = frame.metadata
-    assert meta["seed"] == 4 and meta["spp"] == 1 and meta["sun"]["azimuth_deg"] == 300.0
+    from landsight.core.rng import derived_seed
+    from landsight.studies.pipeline import sample_seed
+
+    assert meta["seed"] == derived_seed(sample_seed(4, {}), "sensor", "camera")
+    # over the terrain's centre (a procedural terrain's is the world origin)
+    assert (meta["pose"]["x_m"], meta["pose"]["y_m"]) == (0.0, 0.0)
+    assert meta["spp"] == 1 and meta["sun"]["azimuth_deg"] == 300.0
     assert meta["terrain"].startswith("procedural:rockfield")
 
 

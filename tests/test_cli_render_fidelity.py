@@ -16,7 +16,9 @@ def test_render_with_hapke_disc_noise_auto_exposure_and_psf(variant, tmp_path, c
     from landsight.renderers.frame import read_frame
 
     out = tmp_path / "out"
-    rc = main(["render", *SMALL, "--reflectance", "hapke", "--regolith-preset", "mars",
+    # 1000 m up: the 24 px frame spans the whole 32 m cliff terrain, lit and shadowed
+    rc = main(["render", *SMALL, "--altitude", "1000", "--reflectance", "hapke",
+               "--regolith-preset", "mars",
                "--reflectance-param", "theta_bar_deg=20", "--sun-disc", "--sun-elevation",
                "5", "--noise", "--read-noise-e", "5", "--exposure", "auto", "--psf", "gaussian",
                "--psf-sigma-px", "0.7", "--jitter-rate-mrad-s", "2", "--out", str(out)])

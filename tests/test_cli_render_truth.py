@@ -42,7 +42,12 @@ def test_render_with_a_lander_preset_writes_its_truth_per_pixel(variant, tmp_pat
     np.testing.assert_array_equal(frame.truth_safe[clear], want.astype(np.float32)[clear])
     assert {0.0, 1.0} <= set(np.unique(frame.truth_safe[~np.isnan(frame.truth_safe)]))
     side = json.loads((out / "camera.json").read_text())
-    assert {"truth_safe", "truth_hazard"} <= set(side["channels"]) and side["seed"] == 2
+    from landsight.core.rng import derived_seed
+    from landsight.studies.pipeline import sample_seed
+
+    # the sampler's seed: the camera's stream of a one-sample study of seed 2
+    assert {"truth_safe", "truth_hazard"} <= set(side["channels"])
+    assert side["seed"] == derived_seed(sample_seed(2, {}), "sensor", "camera")
 
 
 def _clear_of_cell_edges(world, grid, margin_m: float = 1e-4):
@@ -54,19 +59,30 @@ def _clear_of_cell_edges(world, grid, margin_m: float = 1e-4):
     return ~(np.nan_to_num(near(fx)) | np.nan_to_num(near(fy))).astype(bool)
 
 
-def test_render_without_lander_options_has_no_truth_channels(variant, tmp_path, capsys):
+def test_render_always_writes_the_truth_of_the_default_lander(variant, tmp_path, capsys):
+    """As in a study sample: without lander options the truth is the study's default
+    lander's; the image itself does not depend on the lander."""
     from landsight.renderers.frame import read_frame
+    from landsight.studies.config import LanderConfig
 
     out = tmp_path / "o"
     assert main(["render", *SMALL, "--out", str(out)]) == 0, capsys.readouterr().err
     frame = read_frame(out / "camera.exr")
-    assert frame.truth_safe is None and "truth" not in frame.metadata
+    assert frame.truth_safe is not None and frame.metadata["truth"]["model"] == "contact"
+    assert frame.metadata["truth"]["lander"] == LanderConfig().spec().to_dict()
     out2 = tmp_path / "t"
-    assert main(["render", *SMALL, "--truth-channels", "--out", str(out2)]) == 0
-    with_truth = read_frame(out2 / "camera.exr")
-    assert with_truth.truth_safe is not None
-    assert with_truth.metadata["truth"]["model"] == "contact"
-    np.testing.assert_array_equal(with_truth.dn, frame.dn)  # the image itself is the same
+    assert main(["render", *SMALL, "--lander", "apollo-lm", "--out", str(out2)]) == 0
+    other = read_frame(out2 / "camera.exr")
+    assert other.metadata["truth"]["lander"] != frame.metadata["truth"]["lander"]
+    np.testing.assert_array_equal(other.dn, frame.dn)  # the image itself is the same
+
+
+def test_the_old_truth_channels_flag_is_refused_naming_the_lander_options(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["render", *SMALL, "--truth-channels", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--truth-channels" in err and "lander options" in err
+    assert not out.exists()
 
 
 def test_bad_lander_option_is_one_line_exit_2_nothing_written(tmp_path, capsys):

@@ -30,7 +30,7 @@ def test_command_chain_runs_as_written(tmp_path):
     block = _blocks("## A command chain")
     done = _run(block, tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
-    for f in ("out/chain/lidar/elevation.tif", "out/chain/hazard/hazard.exr",
+    for f in ("out/chain/lidar/lidar_elevation.tif", "out/chain/hazard/hazard.exr",
               "out/chain/truth/truth.exr"):
         assert (tmp_path / f).is_file(), f
 

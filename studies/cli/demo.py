@@ -1,12 +1,12 @@
 """``landsight demo``: the default terrain under three suns, frames plus a contact sheet.
 
 Renders the built-in default terrain (:func:`landsight.scenes.procedural.generate`; a
-study's default, 256 x 256 cells of 0.5 m) at sun elevations 10, 30 and 60 degrees with
-the camera of ``landsight render`` (nadir over the terrain centre, footprint 95 % of the
-terrain) and a study's camera, 512 x 512 pixels at 16 samples per pixel - sized to
-finish in seconds on two cores. With the default 1.25 mrad IFOV the 512-pixel image spans
-36.7 deg, so the camera flies about 183 m up and one pixel covers about 0.23 m, two
-pixels to the 0.5 m cell.
+study's default, 256 x 256 cells of 0.5 m) at sun elevations 10, 30 and 60 degrees, each
+frame a one-sample study with the camera alone as ``landsight render`` runs it (the
+study's camera: 512 x 512 pixels at 16 samples per pixel, 200 m up over the terrain's
+centre; the world is built once and its sun moved) - sized to finish in seconds on two
+cores. With the default 1.25 mrad IFOV the 512-pixel image spans 36.7 deg, so the
+frame spans 133 m of the 128 m terrain and one pixel covers 0.25 m, two to the 0.5 m cell.
 It writes ``camera_sun<EL>.exr`` / ``.png`` per elevation and ``contact_sheet.png``
 (image, shadow mask and range per elevation) into a folder and prints that folder's
 path as its last line.
@@ -22,13 +22,9 @@ from pathlib import Path
 from landsight.studies.cli.logs import progress_enabled
 from landsight.studies.cli.render import (
     add_scene_options,
-    camera_pose,
     check_out_dir,
-    load_terrain,
-    parse_request,
-    scene_surface,
     setup_backend,
-    write_outputs,
+    study_config,
 )
 
 #: Sun elevations of the demo, degrees (project choice: low, middle, high sun).
@@ -80,46 +76,51 @@ def contact_sheet(frames: list, elevations: list[float], path: Path) -> Path:
 def _run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    reqs = [parse_request(args, sun_elevation_deg=el) for el in DEMO_ELEVATIONS_DEG]
+    from landsight.studies.cli.sample import sense_command
+    from landsight.studies.cli.sections import threads_option
+    from landsight.studies.sensors import write_product
+
+    configs = [study_config(args, sun_elevation_deg=el) for el in DEMO_ELEVATIONS_DEG]
     out = check_out_dir(args.out or f"landsight-demo-{time.strftime('%Y%m%d-%H%M%S')}")
-    req = reqs[0]
-    steps = ["terrain", "scene"] + [f"sun {el:g} deg" for el in DEMO_ELEVATIONS_DEG] + ["sheet"]
+    steps = [f"sun {el:g} deg" for el in DEMO_ELEVATIONS_DEG] + ["sheet"]
     bar = tqdm(total=len(steps), desc="landsight demo", unit="step", file=sys.stderr,
                disable=args.no_progress or not progress_enabled())
-    bar.set_postfix_str(steps[0])
-    terrain = load_terrain(req)
-    pose = camera_pose(req, terrain)
-    setup_backend(req)
-    from landsight.renderers.camera import render_frame
-    from landsight.renderers.scene import build_scene
-
-    bar.update()
-    bar.set_postfix_str(steps[1])
-    tscene = build_scene(terrain, req.sun, scene_surface(req, terrain))
-    bar.update()
-    frames = []
-    for r, step in zip(reqs, steps[2:-1], strict=True):
+    setup_backend(getattr(args, "variant", None), threads_option(args))
+    frames, sensed = [], None
+    for config, step in zip(configs, steps, strict=False):
         bar.set_postfix_str(step)
-        tscene.set_sun(r.sun)
-        frames.append(render_frame(tscene, r.camera, pose, settings=r.settings))
+        # one-sample runs of the camera alone (as `landsight render`): the world is built
+        # once and its sun moved for each elevation
+        sensed = sense_command(config, None, {})
+        frames.append(sensed.products[0].files["camera.exr"])
         bar.update()
     bar.set_postfix_str(steps[-1])
+    out.mkdir(parents=True, exist_ok=True)
     for frame, el in zip(frames, DEMO_ELEVATIONS_DEG, strict=True):
-        write_outputs(frame, out, stem=f"camera_sun{el:02.0f}")
+        for suffix in (".exr", ".png"):
+            write_product(out / f"camera_sun{el:02.0f}{suffix}", frame)
     sheet = contact_sheet(frames, list(DEMO_ELEVATIONS_DEG), out / "contact_sheet.png")
     bar.update()
     bar.close()
     from landsight.studies.cli.output import result, say
 
+    terrain, camera = sensed.world.terrain, configs[0].sensors.camera
+    frame = frames[0]
+    altitude_m = float(frame.metadata["pose"]["z_m"])
+    width_px = frame.dn.shape[1]
+    from landsight.studies import build
+
+    fov_x_deg = build.camera(camera).fov_x_deg
     say(args, f"terrain {terrain.name}: {terrain.shape[0]} x {terrain.shape[1]} cells of "
-              f"{terrain.grid.cell_size_m:g} m; camera {req.camera.width_px} px, "
-              f"{req.camera.fov_x_deg:.1f} deg, {pose.z_m:.1f} m up; {req.settings.spp} spp")
+              f"{terrain.grid.cell_size_m:g} m; camera {width_px} px, "
+              f"{fov_x_deg:.1f} deg, {altitude_m:.1f} m up; "
+              f"{camera.spp} spp")
     say(args, f"contact sheet: {sheet}")
     say(args, str(out.resolve()))
     result(args, {"out": str(out.resolve()), "contact_sheet": str(sheet),
                   "frames": [str(out / f"camera_sun{el:02.0f}.exr")
                              for el in DEMO_ELEVATIONS_DEG],
                   "sun_elevations_deg": list(DEMO_ELEVATIONS_DEG), "terrain": terrain.name,
-                  "altitude_m": float(pose.z_m), "resolution_px": req.camera.width_px,
-                  "spp": req.settings.spp}, always=False)
+                  "altitude_m": altitude_m, "resolution_px": width_px,
+                  "spp": camera.spp}, always=False)
     return 0

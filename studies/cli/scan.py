@@ -1,40 +1,38 @@
-"""``landsight scan lidar|radar``: one range scan of a terrain and its elevation map.
+"""``landsight scan lidar|radar``: one range scan of a terrain, as a one-sample study.
 
-Writes ``DIR/lidar.exr`` or ``DIR/radar.exr`` (the :mod:`landsight.renderers.scan` product) and
-``DIR/elevation.tif`` (the scan's points gridded by :mod:`landsight.hazard.elevation_map`; a
-float32 GeoTIFF with UNKNOWN cells as nodata). Geometry only: no sun is needed; the body
-(``--body``, else the DEM's CRS radius, else mars) is recorded in the scan's metadata.
+The options fill the sections of a study with the sensor alone (:func:`study_config`),
+and the scan is that study's only sample (:mod:`landsight.studies.cli.sample`): the same
+world, pose, seeds, sensor object and writer as ``landsight run``, so ``DIR/lidar.exr``
+(or ``radar.exr``; the :mod:`landsight.renderers.scan` product), ``DIR/lidar_elevation.tif``
+(the scan's points gridded by :mod:`landsight.hazard.elevation_map`; a float32 GeoTIFF
+with UNKNOWN cells as nodata) and ``DIR/lidar_hazard.exr`` (its T-hazard map) are
+bit-identical to a study sample's with the same settings. Geometry only: the sun does not
+matter; the body (``--body``, else the DEM's CRS radius, else mars) is recorded.
 
-The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a real
-DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits ``--altitude`` metres
-above the terrain's median elevation, over ``--x``/``--y`` (default: the grid centre); a
-DEM of more than 4096^2 posts is read by window (``--dem-read``,
-:mod:`landsight.studies.cli.windows`), its centre and median elevation the whole DEM's.
-The map's cell defaults to the beams' spacing on the ground, at least the terrain's cell
-(:func:`landsight.studies.sensors.beam.elevation_cell_m`, as in a study).
-Defaults are docs/method.md Table II where it has a value, else this project's choices (see
+The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.generate`) or a
+real DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The sensor sits
+``--altitude`` metres above the terrain's median elevation, over ``--x``/``--y`` (metres
+from the terrain's centre, or in the CRS with ``--coordinates world``); a DEM of more than
+4096^2 posts is read by window as a study reads it (``--dem-read``). The map's cell
+defaults to the beams' spacing on the ground, at least the terrain's cell
+(:func:`landsight.studies.sensors.beam.elevation_cell_m`). Defaults are the study's
+(docs/method.md Table II where it has a value, else this project's choices; see
 :mod:`landsight.renderers.lidar`, :mod:`landsight.renderers.radar`).
 
 Every option is checked before anything is written: bad input is one line on stderr
-naming the option and its allowed range, exit code 2, and ``--out`` is not created. An
-altitude outside the sensor's range window or an attitude that sees no ground is not an
-error: the scan is all invalid, the map all UNKNOWN, and a warning says why.
+naming the option and its allowed range, exit code 2, and ``--out`` is not created; so is
+a pose whose footprint misses the terrain. An altitude outside the sensor's range window
+is not an error: the scan has no return, the map is UNKNOWN, and a warning says so.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import warnings
-from dataclasses import dataclass
-from pathlib import Path
 
 from landsight.core.errors import InputError
 from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
-from landsight.renderers.beam_sensor import BeamSensorModel
 from landsight.renderers.ray_budget import BEAM_RAY_BYTES
-from landsight.scenes.body import DEFAULT_BODY
-from landsight.scenes.pose import Attitude
 from landsight.studies import build
 from landsight.studies.body_defaults import body_for
 from landsight.studies.cli.logs import get_logger
@@ -48,6 +46,7 @@ from landsight.studies.cli.options import (
 )
 from landsight.studies.cli.renamed import add_removed_option
 from landsight.studies.cli.sections import (
+    add_config_flag,
     add_config_option,
     fill,
     option_value,
@@ -57,9 +56,10 @@ from landsight.studies.cli.sections import (
 from landsight.studies.config import (
     LidarConfig,
     RadarConfig,
+    SensorsConfig,
     SpacecraftConfig,
+    StudyConfig,
     SurfaceConfig,
-    TerrainConfig,
 )
 from landsight.studies.config_options import ScanOptions
 from landsight.studies.sensors.beam import elevation_cell_m
@@ -98,10 +98,13 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
     s = p.add_argument_group("pose")
     add_config_option(s, "--altitude", SpacecraftConfig, "altitude_m",
                       "sensor height above the terrain's median elevation, metres", "M")
+    add_config_option(s, "--coordinates", StudyConfig, "coordinates",
+                      "what --x and --y are measured from: the terrain's centre or the world "
+                      "origin of its CRS (the study's coordinates key)")
     for axis, where in (("x", "east"), ("y", "north")):  # on the body's map
         add_config_option(s, f"--{axis}", SpacecraftConfig, f"{axis}_m",
-                          f"sensor world {axis} ({where}), metres", "M",
-                          default="default: terrain grid centre")
+                          f"sensor {axis} ({where}) on the body's map, metres, from what "
+                          "--coordinates says", "M")
     for name in ("roll", "pitch", "yaw"):
         add_config_option(s, f"--{name}", SpacecraftConfig, f"{name}_deg",
                           f"sensor {name}, degrees; all three 0: nadir, north up", "DEG")
@@ -127,18 +130,19 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                       choices=section.model_fields["range_mode"].annotation.__args__,
                       dest="range_mode")
     add_removed_option(m, "--return-mode", "--range-mode")
-    add_config_option(m, "--seed", ScanOptions, "seed", "seed of the sensor noise and "
-                      "jitter (and of the terrain unless --terrain-seed)", "N")
+    add_config_option(m, "--seed", StudyConfig, "seed", "the study's seed: the sensor "
+                      "noise's and jitter's random numbers (a sample's, as in landsight "
+                      "run), and the terrain's unless --terrain-seed", "N")
     e = p.add_argument_group("elevation map")
     add_config_option(e, "--map-cell-size", section, "cell_size_m",
                       "elevation map cell size, metres", "M", dest="map_cell_size",
                       default="default: the beams' spacing on the ground, at least the "
                               "terrain's cell, as in a study")
     add_removed_option(e, "--cell-size", "--map-cell-size")
-    e.add_argument("--reducer", default="mean", choices=("mean", "min", "max"),
-                   help="per-cell combination of points (default mean)")
-    e.add_argument("--fill-holes", action="store_true",
-                   help="fill enclosed UNKNOWN holes (marked as filled; default off)")
+    add_config_option(e, "--reducer", section, "reducer", "per-cell combination of points",
+                      choices=("mean", "min", "max"))
+    add_config_flag(e, "--fill-holes", section, "fill_holes",
+                    "fill enclosed UNKNOWN holes (marked as filled)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--variant", default=argparse.SUPPRESS,
                    help="Mitsuba variant (cuda_ad_rgb, llvm_ad_rgb)")
@@ -159,50 +163,31 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 # --- option checks ------------------------------------------------------------------------
-def _beams(value: str | None) -> dict[str, int]:
-    """``--beams N`` or ``RxC`` as the model's ``rows``, ``cols`` (empty when not given)."""
+def _beams(value: str | None) -> int | list[int] | None:
+    """``--beams N`` or ``RxC`` as the section's ``beams``: ``N`` or ``[R, C]`` (None when
+    not given)."""
     if value is None:
-        return {}
+        return None
     parts = [option_value(v, "--beams") for v in str(value).lower().split("x")]
     # "3x", "x3", "3.5": not whole numbers on either side of the x
     if len(parts) not in (1, 2) or not all(isinstance(v, int) for v in parts):
         raise InputError("--beams", f"must be N or ROWSxCOLS, integers in "
                                     f"{BEAM_RANGES['rows'].describe()}, got {value!r}")
     beams = fill(ScanOptions, {"rows": ("--beams", parts[0]), "cols": ("--beams", parts[-1])})
-    return {"rows": beams.rows, "cols": beams.cols}
+    return beams.rows if len(parts) == 1 else [beams.rows, beams.cols]
 
 
-@dataclass(frozen=True)
-class ScanRequest:
-    """Everything a scan needs, checked (built by :func:`parse_request`)."""
-
-    sensor: str
-    model: BeamSensorModel
-    terrain: TerrainConfig
-    altitude_m: float
-    x_m: float | None
-    y_m: float | None
-    attitude: Attitude
-    seed: int
-    map_cell_m: float | None  # None: the beams' ground spacing (:func:`map_cell_m`)
-    reducer: str
-    fill_holes: bool
-    out: Path
-    variant: str | None
-    threads: int | None
-    normals: str = "smooth"
-    body: str = DEFAULT_BODY  # recorded with the scan (scenes.body)
-    albedo: float = 0.25
-    albedo_map: str | None = None  # an albedo raster, read onto the terrain's grid
+#: The study keys of a scan's run errors (a footprint off the terrain) -> its options.
+COMMAND_KEYS = {"spacecraft.x_m": "--x/--y/--altitude/--roll/--pitch/--yaw",
+                "surface.albedo_map": "--albedo",
+                **dict.fromkeys(SENSORS, "--x/--y/--altitude/--roll/--pitch/--yaw")}
 
 
-def parse_request(args: argparse.Namespace) -> ScanRequest:
-    """Check every option; touches neither the disk (but a DEM's header, for its body)
-    nor Mitsuba.
-
-    The options fill the study's ``terrain``, ``spacecraft`` and ``sensors.<sensor>``
-    sections, which validate them with the models' ranges; the model is built from the
-    section by :mod:`landsight.studies.build`, as in a study.
+def study_config(args: argparse.Namespace) -> StudyConfig:
+    """The one-sample study the options describe: the sensor alone over the terrain, every
+    option a key of its section (``terrain``, ``surface``, ``spacecraft``,
+    ``sensors.<sensor>``, the study's ``seed``, ``coordinates`` and ``body``), validated
+    there. Touches neither the disk (but a DEM's header, for its body) nor Mitsuba.
     """
     sensor = args.sensor
     craft = fill(SpacecraftConfig, {"altitude_m": ("--altitude", args.altitude),
@@ -214,23 +199,24 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
     keys = {"fov_deg": ("--fov-deg", args.fov_deg), "subrays": ("--subrays", args.subrays),
             "noise_m": ("--noise-m", args.noise_m), "range_mode": ("--range-mode",
                                                                    args.range_mode),
-            "cell_size_m": ("--map-cell-size", args.map_cell_size)}
+            "cell_size_m": ("--map-cell-size", args.map_cell_size),
+            "reducer": ("--reducer", args.reducer),
+            "fill_holes": ("--fill-holes", bool(args.fill_holes) or None),
+            "beams": ("--beams", _beams(args.beams))}
     if sensor == "lidar":
         keys["divergence_mrad"] = ("--divergence-mrad", args.divergence_mrad)
         section = fill(LidarConfig, keys)
     else:
         keys["beamwidth_deg"] = ("--beamwidth-deg", args.beamwidth_deg)
         section = fill(RadarConfig, keys)
-    extra = _beams(args.beams)
-    extra["jitter_deg"] = craft.attitude_jitter_deg
     try:
-        model = (build.lidar if sensor == "lidar" else build.radar)(section, **extra)
+        model = (build.lidar if sensor == "lidar" else build.radar)(section)
     except InputError as exc:
         raise InputError(_OPTION_OF.get(exc.field, exc.field), exc.message) from None
     rays = model.rows * model.cols * model.subrays  # at most MAX_RAYS: the model checks
     require_memory("--subrays", BEAM_RAY_BYTES * rays, f"casting {model.rows} x {model.cols} "
                                                        f"beams of {model.subrays} sub-rays")
-    seed = fill(ScanOptions, {"seed": ("--seed", args.seed)}).seed
+    seed = fill(StudyConfig, {"seed": ("--seed", args.seed)}).seed
     own_seed = args.terrain_seed is not None
     terrain = terrain_section(args, SCENE_BYTES_PER_CELL, "a scene", windowed=True,
                               seed=args.terrain_seed if own_seed else args.seed,
@@ -242,107 +228,50 @@ def parse_request(args: argparse.Namespace) -> ScanRequest:
     cell = section.cell_size_m or elevation_cell_m(0.0, craft.altitude_m, fov_x, model.cols)
     require_memory("--map-cell-size", elevation_map_bytes(side_m, cell),
                    f"an elevation map of {side_m:.4g} m at {cell:g} m cells")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise InputError("--out", f"'{out}' exists and is not a folder")
-    threads = threads_option(args)
-    return ScanRequest(sensor=sensor, model=model, terrain=terrain,
-                       altitude_m=craft.altitude_m,
-                       x_m=None if args.x is None else craft.x_m,
-                       y_m=None if args.y is None else craft.y_m,
-                       attitude=Attitude(craft.roll_deg, craft.pitch_deg, craft.yaw_deg),
-                       seed=seed, map_cell_m=section.cell_size_m, reducer=args.reducer,
-                       fill_holes=bool(args.fill_holes), out=out,
-                       variant=getattr(args, "variant", None), threads=threads,
-                       normals=fill(SurfaceConfig, {"normals": ("--normals",
-                                                                args.normals)}).normals,
-                       body=body_for(args.body, terrain.dem, "--body").name,
-                       **_albedo(args))
+    body_for(args.body, terrain.dem, "--body")  # a --body the DEM contradicts: said here
+    coordinates = fill(StudyConfig, {"coordinates": ("--coordinates", args.coordinates)})
+    return StudyConfig(name="scan", seed=seed, suite=[sensor], terrain=terrain,
+                       body=args.body, coordinates=coordinates.coordinates,
+                       surface=_surface(args), spacecraft=craft,
+                       sensors=SensorsConfig(**{sensor: section}))
 
 
-def _albedo(args: argparse.Namespace) -> dict:
-    """``--albedo A|PATH`` as ScanRequest fields; a number is checked by the camera
-    section's range (the same [0, 1] as render's)."""
+def _surface(args: argparse.Namespace) -> SurfaceConfig:
+    """``--albedo A|PATH`` and ``--normals`` as the ``surface`` section; a number is checked
+    by its range (the same [0, 1] as render's)."""
     from landsight.studies.cli.render import albedo_option
 
     scalar, path = albedo_option(getattr(args, "albedo", None))
-    out: dict = {"albedo_map": path}
-    if scalar is not None:
-        out["albedo"] = fill(SurfaceConfig, {"albedo": ("--albedo", scalar)}).albedo
-    return out
-
-
-def map_cell_m(req: ScanRequest, terrain_cell_m: float) -> float:
-    """The elevation map's cell, metres: ``--map-cell-size``, else the study's rule
-    (:func:`landsight.studies.sensors.beam.elevation_cell_m`) for this altitude and model."""
-    if req.map_cell_m is not None:
-        return req.map_cell_m
-    fov_x, _ = req.model.field_of_view_deg
-    return elevation_cell_m(terrain_cell_m, req.altitude_m, fov_x, req.model.cols)
-
-
-def _backend(req: ScanRequest) -> str:
-    from landsight.renderers.backend import BackendError, set_variant
-
-    try:
-        return set_variant(req.variant, threads=req.threads)
-    except BackendError as exc:
-        raise InputError("--variant", str(exc)) from None
+    return fill(SurfaceConfig, {"albedo": ("--albedo", scalar),
+                                "preset_albedo": ("--albedo", scalar is None),
+                                "albedo_map": ("--albedo", path),
+                                "normals": ("--normals", args.normals)})
 
 
 def _run(args: argparse.Namespace) -> int:
-    from landsight.hazard.elevation_map import grid_covering, grid_points
-    from landsight.renderers.lidar import scan_lidar
-    from landsight.renderers.radar import scan_radar
-    from landsight.renderers.scan import write_scan
-    from landsight.renderers.scene import build_scene
-    from landsight.scenes.dem_window import View
-    from landsight.scenes.pose import Pose
-    from landsight.scenes.surface import Surface
-    from landsight.studies.cli.windows import crop_warnings, terrain_for_views
-    from landsight.studies.mapfiles import write_elevation_map
-
-    req = parse_request(args)
-
-    def views_at(site):  # over the whole DEM's centre, above its median elevation
-        cx, cy = site.center_m
-        pose = Pose(cx if req.x_m is None else req.x_m, cy if req.y_m is None else req.y_m,
-                    site.reference_elevation_m + req.altitude_m, req.attitude)
-        return [View(pose, *req.model.field_of_view_deg, req.sensor)]
-
-    terrain, skirt, views, site = terrain_for_views(req.terrain, views_at, field="--x")
-    for line in crop_warnings(views, site):
-        log.warning("%s", line)
-    pose = views[0].pose
-    _backend(req)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RuntimeWarning)
-        surface = Surface(albedo=req.albedo, normals=req.normals)
-        if req.albedo_map is not None:
-            surface = build.with_albedo_map(surface, req.albedo_map, terrain, field="--albedo")
-        ts = build_scene(terrain, surface=surface, skirt=skirt)
-        scan_fn = scan_lidar if req.sensor == "lidar" else scan_radar
-        scan = scan_fn(ts, pose, req.model, seed=req.seed)
-    scan.metadata["body"] = req.body  # provenance only: a range scan needs no sun
-    x, y, z = scan.valid_points()
-    cell = map_cell_m(req, terrain.grid.cell_size_m)
-    # the map covers the points; with none it covers the terrain, all UNKNOWN
-    grid = grid_covering(x, y, cell) if x.size else terrain.grid.with_cell_size(cell)
-    emap = grid_points(x, y, z, grid, reducer=req.reducer, fill_holes=req.fill_holes,
-                       metadata={"sensor": req.sensor, "pose": scan.pose.to_dict()})
-    req.out.mkdir(parents=True, exist_ok=True)
-    exr = write_scan(req.out / f"{req.sensor}.exr", scan)
-    crs = terrain.metadata.get("crs_wkt") or None
-    tif = write_elevation_map(req.out / "elevation.tif", emap, crs=crs)
-    for w in caught:
-        log.warning("%s", w.message)
     from landsight.studies.cli.output import result, say
+    from landsight.studies.cli.render import check_out_dir, setup_backend
+    from landsight.studies.cli.sample import sense_command
 
+    config = study_config(args)
+    out = check_out_dir(args.out)
+    setup_backend(getattr(args, "variant", None), threads_option(args))
+    sensed = sense_command(config, out, COMMAND_KEYS)
+    sensor = args.sensor
+    products = sensed.products[0]
+    scan, emap = products.files[f"{sensor}.exr"], products.files[f"{sensor}_elevation.tif"]
+    grid = emap.grid
+    exr, tif = out / f"{sensor}.exr", out / f"{sensor}_elevation.tif"
+    if scan.coverage == 0:
+        log.warning("the %s saw no ground (no return in its range window at this altitude "
+                    "and attitude): %s is all UNKNOWN", sensor, tif.name)
     say(args, f"wrote {exr} ({scan.coverage:.0%} of {scan.shape[0]}x{scan.shape[1]} beams "
-              f"returned) and {tif} ({emap.coverage:.0%} of {grid.rows}x{grid.cols} cells "
-              f"known, {cell:.3g} m cells)")
-    result(args, {"exr": str(exr), "elevation_tif": str(tif), "sensor": req.sensor,
+              f"returned), {tif} ({emap.coverage:.0%} of {grid.rows}x{grid.cols} cells "
+              f"known, {grid.cell_size_m:.3g} m cells) and {sensor}_hazard.exr")
+    result(args, {"exr": str(exr), "elevation_tif": str(tif),
+                  "hazard_exr": str(out / f"{sensor}_hazard.exr"), "sensor": sensor,
                   "beams": list(scan.shape), "coverage": float(scan.coverage),
-                  "map": {"rows": grid.rows, "cols": grid.cols, "cell_size_m": cell,
+                  "map": {"rows": grid.rows, "cols": grid.cols,
+                          "cell_size_m": grid.cell_size_m,
                           "coverage": float(emap.coverage)}}, always=False)
     return 0

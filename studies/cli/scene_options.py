@@ -2,7 +2,7 @@
 radiometric fidelity of ``render`` (reflectance, solar disc, detector, exposure, optics).
 
 Declarations only: the values fill study-config sections in
-:mod:`landsight.studies.cli.render` (:func:`~landsight.studies.cli.render.parse_request`),
+:mod:`landsight.studies.cli.render` (:func:`~landsight.studies.cli.render.study_config`),
 which validate them with the ranges the models declare.
 """
 
@@ -23,17 +23,15 @@ from landsight.studies.cli.sections import add_config_flag, add_config_option
 from landsight.studies.config import (
     CameraConfig,
     SpacecraftConfig,
+    StudyConfig,
     SunConfig,
     SurfaceConfig,
-    TerrainConfig,
 )
 from landsight.studies.validation import allowed_interval
 
-#: The default camera footprint covers this fraction of the terrain's shorter side.
+#: A nadir footprint spanning this fraction of the terrain's shorter side: the camera
+#: height the render benchmarks fly (the commands fly ``spacecraft.altitude_m``).
 FOOTPRINT_FILL = 0.95
-#: ``--altitude``'s default: computed from the terrain (a project choice: the default
-#: image is all terrain), where a study flies ``spacecraft.altitude_m``.
-FIT_ALTITUDE = f"default: a nadir footprint spans {FOOTPRINT_FILL * 100:g} %% of the terrain"
 
 
 def add_scene_options(p: argparse.ArgumentParser, with_sun: bool = True,
@@ -41,7 +39,7 @@ def add_scene_options(p: argparse.ArgumentParser, with_sun: bool = True,
     """Options shared by ``render`` and ``demo`` (``dem_read``: with ``--dem-read``), with
     the study's defaults (``terrain``, ``sun``, ``sensors.camera``, ``spacecraft``)."""
     g = p.add_argument_group("terrain")
-    add_terrain_options(g)
+    add_terrain_options(g, seed_option="--terrain-seed")
     if dem_read:
         add_dem_read_option(g)
     g.add_argument("--albedo", default=None, metavar="A|PATH",
@@ -72,8 +70,7 @@ def add_scene_options(p: argparse.ArgumentParser, with_sun: bool = True,
                       "weak diffuse sky as a fraction of the sun's irradiance", "F")
     c = p.add_argument_group("camera")
     add_config_option(c, "--altitude", SpacecraftConfig, "altitude_m",
-                      "camera height above the terrain's median elevation, metres", "M",
-                      default=FIT_ALTITUDE)
+                      "camera height above the terrain's median elevation, metres", "M")
     add_config_option(c, "--resolution", CameraConfig, "resolution_px",
                       "image width and height, pixels", "PX")
     fov = c.add_mutually_exclusive_group()
@@ -88,8 +85,10 @@ def add_scene_options(p: argparse.ArgumentParser, with_sun: bool = True,
                           f"camera {name}, degrees; all three 0: nadir, north up", "DEG")
     r = p.add_argument_group("rendering")
     add_config_option(r, "--spp", CameraConfig, "spp", "samples per pixel", "N")
-    add_config_option(r, "--seed", TerrainConfig, "seed",
-                      "seed of the terrain and the sampler", "N")
+    add_config_option(r, "--seed", StudyConfig, "seed",
+                      "the study's seed: the sampler's and the sensor noise's random numbers "
+                      "(a sample's, as in landsight run), and the terrain's unless "
+                      "--terrain-seed", "N")
     add_config_option(r, "--integrator", CameraConfig, "integrator",
                       "direct (sun and sky, no interreflection) or path")
     add_config_option(r, "--max-depth", CameraConfig, "max_depth",

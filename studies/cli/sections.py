@@ -173,9 +173,9 @@ def load_terrain(cfg: TerrainConfig, window=None) -> Terrain:
         raise InputError(option, exc.message) from None
 
 
-def lander_from_args(args):
-    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe: they
-    fill the study's ``lander`` section, whose checks are the LanderSpec's own."""
+def lander_section(args):
+    """The study's ``lander`` section of the lander options, checked as a
+    :class:`landsight.hazard.lander.LanderSpec` (its checks are the LanderSpec's own)."""
     from landsight.studies.config import LanderConfig
 
     values = {
@@ -189,7 +189,9 @@ def lander_from_args(args):
         "yaw_deg": ("--yaw", getattr(args, "yaw", None)),
     }
     try:
-        return fill(LanderConfig, values).spec()
+        section = fill(LanderConfig, values)
+        section.spec()
+        return section
     except InputError as exc:
         # a value of the --lander file (not an option given here) is the file's error:
         # say so, naming its key, rather than an option the user never typed
@@ -198,6 +200,12 @@ def lander_from_args(args):
         if key is None or args.lander is None:
             raise
         raise InputError("--lander", f"{args.lander}: {key} {exc.message}") from None
+
+
+def lander_from_args(args):
+    """The :class:`landsight.hazard.lander.LanderSpec` the lander options describe
+    (:func:`lander_section`)."""
+    return lander_section(args).spec()
 
 
 def threads_option(args) -> int | None:

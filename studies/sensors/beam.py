@@ -91,11 +91,13 @@ class BeamSensor(Sensor):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # no-return scans: coverage says
             scan = self.scan(world, pose, model, seed, mount)
+        scan.metadata["body"] = world.scene.sun.body  # provenance: a range needs no sun
         fov_x, _ = model.field_of_view_deg
         cell = sc.cell_size_m or elevation_cell_m(world.terrain.grid.cell_size_m, altitude,
                                                   fov_x, model.cols)
         if scan.coverage > 0:
-            emap = elevation_from_scan(scan, cell_size_m=cell)
+            emap = elevation_from_scan(scan, cell_size_m=cell, reducer=sc.reducer,
+                                       fill_holes=sc.fill_holes)
         else:
             # nothing seen: one UNKNOWN cell under the boresight, so that a blind sensor
             # does not stretch the common grid (and dilute coverage) over ground nobody saw

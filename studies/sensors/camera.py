@@ -10,6 +10,8 @@ import dataclasses
 import math
 from typing import TYPE_CHECKING, ClassVar
 
+import numpy as np
+
 from landsight.core.errors import InputError
 from landsight.scenes.pose import Pose
 from landsight.studies import build
@@ -86,6 +88,18 @@ class CameraSensor(Sensor):
         cam = build.camera(cc)
         gsd_m = self.settings.altitude_m * cam.ifov_mrad * 1e-3
         window_px = odd_window_px((cc.window_m or lander.footprint_m) / gsd_m)
+        if cc.window_m is None and window_px > min(frame.dn.shape):
+            # the frame is smaller than one lander footprint: the camera knows nothing at
+            # the lander's scale (an all-UNKNOWN map, said so, as a range sensor's; a
+            # window_m of the study's own that does not fit stays its error)
+            from landsight.hazard.maps import HazardMap
+
+            note = (f"the frame ({frame.dn.shape[0]} x {frame.dn.shape[1]} px) is smaller "
+                    f"than one {window_px} px window of the lander's footprint")
+            return HazardMap(np.zeros(frame.dn.shape, np.float32),
+                             np.ones(frame.dn.shape, bool), frame.image_grid(),
+                             sensor=self.name, metadata={"note": note, "window_px": window_px,
+                                                         "altitude_m": self.settings.altitude_m})
         try:
             hz = camera_hazard(frame.dn, frame.image_grid(), unknown=~frame.valid,
                                window_px=window_px, lander=lander, sensor=self.name,

@@ -21,15 +21,22 @@ def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
                "24x32", "--subrays", "4", "--noise-m", "0", "--map-cell-size", "0.25",
                "--seed", "3", "--out", str(out)])
     assert rc == 0
-    assert sorted(p.name for p in out.iterdir()) == ["elevation.tif", "lidar.exr"]
+    # the study's products of a lidar (studies.sensors.beam), under its file names
+    assert sorted(p.name for p in out.iterdir()) == ["lidar.exr", "lidar_elevation.tif",
+                                                     "lidar_hazard.exr"]
     channels, meta = read_exr(out / "lidar.exr")
     assert set(channels) == set(CHANNELS) and channels["range"].shape == (24, 32)
     scan = read_scan(out / "lidar.exr")
-    assert scan.valid.all() and scan.seed == 3 and scan.model["subrays"] == 4
+    # the sensor's stream of a one-sample study of seed 3 (common random numbers)
+    from landsight.core.rng import derived_seed
+    from landsight.studies.pipeline import sample_seed
+
+    assert scan.seed == derived_seed(sample_seed(3, {}), "sensor", "lidar")
+    assert scan.valid.all() and scan.model["subrays"] == 4
     terrain = generate("flat", seed=3, size_cells=64, cell_size_m=0.5)
     z_ref = float(np.median(terrain.elevation_m))
     assert scan.pose.z_m == pytest.approx(z_ref + 30.0)
-    elev, unknown, grid = read_elevation_map(out / "elevation.tif")
+    elev, unknown, grid = read_elevation_map(out / "lidar_elevation.tif")
     assert grid.cell_size_m == 0.25 and (~unknown).sum() > 0.5 * unknown.size
     zmin, zmax = terrain.elevation_range_m()
     known = elev[~unknown]
@@ -49,7 +56,7 @@ def test_radar_scan_defaults(variant, tmp_path):
     scan = read_scan(out / "radar.exr")
     assert scan.shape == (8, 8) and scan.valid.all()
     assert scan.model["range_mode"] == "centroid" and scan.model["beamwidth_deg"] == 4.4
-    assert (out / "elevation.tif").is_file()
+    assert (out / "radar_elevation.tif").is_file() and (out / "radar_hazard.exr").is_file()
 
 
 @pytest.mark.parametrize(("argv", "option"), [
@@ -95,20 +102,20 @@ def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, caps
                "--beams", "8", "--subrays", "2", "--out", str(out)])
     assert rc == 0
     assert not read_scan(out / "lidar.exr").valid.any()
-    _, unknown, _ = read_elevation_map(out / "elevation.tif")
+    _, unknown, _ = read_elevation_map(out / "lidar_elevation.tif")
     assert unknown.all()
-    assert "warning" in capsys.readouterr().err
+    assert "saw no ground" in capsys.readouterr().err
 
 
-def test_attitude_seeing_no_ground_gives_unknown_map(variant, tmp_path, capsys):
-    from landsight.studies.mapfiles import read_elevation_map
-
+def test_attitude_seeing_no_ground_is_refused_as_in_a_study(tmp_path, capsys):
+    """A sensor looking above the horizon is refused by the sample's footprint check
+    (one line naming the pose options, nothing written), as a study sample is."""
     out = tmp_path / "sky"
     rc = main(["scan", "radar", "--terrain", "flat", *SMALL, "--pitch", "150",
                "--subrays", "16", "--out", str(out)])
-    assert rc == 0
-    assert read_elevation_map(out / "elevation.tif")[1].all()
-    assert "no beam returned" in capsys.readouterr().err
+    assert rc == 2 and not out.exists()
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--pitch" in err and "horizon" in err
 
 
 @pytest.mark.parametrize("option", ["--range-mode"])

@@ -35,12 +35,12 @@ def test_scan_default_cell_follows_the_beams(variant, tmp_path, capsys):
             "--fov-deg", "45", "--subrays", "2", "--noise-m", "0"]
     assert main([*argv, "--out", str(tmp_path / "auto")]) == 0
     assert "1.29 m cells" in capsys.readouterr().out
-    _, unknown, grid = read_elevation_map(tmp_path / "auto" / "elevation.tif")
+    _, unknown, grid = read_elevation_map(tmp_path / "auto" / "lidar_elevation.tif")
     assert grid.cell_size_m == pytest.approx(1.2944, abs=1e-3)
     assert (~unknown).mean() > 0.8
     # an explicit cell still wins: at 0.5 m most cells hold no point
     assert main([*argv, "--map-cell-size", "0.5", "--out", str(tmp_path / "fine")]) == 0
-    _, unknown, grid = read_elevation_map(tmp_path / "fine" / "elevation.tif")
+    _, unknown, grid = read_elevation_map(tmp_path / "fine" / "lidar_elevation.tif")
     assert grid.cell_size_m == 0.5 and (~unknown).mean() < 0.25
 
 

@@ -34,8 +34,8 @@ CLI = Path(__file__).resolve().parents[2] / "studies" / "cli"
 #: ``(command, option)`` whose default is not the model field's, and why: each is a value
 #: the command works out from its input where a study has it in its config.
 COMMAND_OWN = {
-    ("render", "--altitude"): "a nadir footprint spans 95 % of the terrain",
-    ("demo", "--altitude"): "a nadir footprint spans 95 % of the terrain",
+    ("render", "--terrain-seed"): "--seed's value (itself the model's 0)",
+    ("demo", "--terrain-seed"): "--seed's value (itself the model's 0)",
     ("truth", "--terrain"): "one of --terrain and --dem is required",
     ("hazard", "--altitude"): "recorded only when given",
     ("fuse", "--altitude"): "each map records its own",
@@ -43,10 +43,6 @@ COMMAND_OWN = {
     ("fuse", "--grid-cell-size"): "the coarsest map's (the paper's choice, a study's none)",
     ("select", "--target-x"): "the map's centre",
     ("select", "--target-y"): "the map's centre",
-    ("scan lidar", "--x"): "the terrain grid's centre (a study's 0, from that centre)",
-    ("scan lidar", "--y"): "the terrain grid's centre (a study's 0, from that centre)",
-    ("scan radar", "--x"): "the terrain grid's centre (a study's 0, from that centre)",
-    ("scan radar", "--y"): "the terrain grid's centre (a study's 0, from that centre)",
     ("scan lidar", "--terrain-seed"): "--seed's value (itself the model's 0)",
     ("scan radar", "--terrain-seed"): "--seed's value (itself the model's 0)",
 }
@@ -133,35 +129,27 @@ def _args(argv: list[str]) -> argparse.Namespace:
 
 
 def test_render_and_demo_build_the_study_camera_sun_and_terrain(tmp_path):
-    from landsight.renderers.intrinsics import DEFAULT_IFOV_MRAD
-    from landsight.studies.cli.render import parse_request
+    from landsight.studies.cli.render import study_config
 
-    camera, sun = CameraConfig(), SunConfig()
     # demo sets its own elevations (10, 30, 60 deg): the study's is among them
     for argv, elevation in ((["render", "--out", str(tmp_path)], None),
-                            (["demo"], sun.elevation_deg)):
-        req = parse_request(_args(argv), sun_elevation_deg=elevation)
-        assert req.terrain == TerrainConfig()  # 256 cells of 0.5 m, seed 0
-        assert req.camera.width_px == req.camera.height_px == camera.resolution_px == 512
-        assert req.camera.ifov_mrad == pytest.approx(DEFAULT_IFOV_MRAD)
-        assert req.settings.spp == camera.spp and req.settings.integrator == camera.integrator
-        assert (req.sun.elevation_deg, req.sun.azimuth_deg) == (sun.elevation_deg,
-                                                                sun.azimuth_deg)
-        # the study camera's exposure: fixed, exposure_s (render used to meter its own)
-        assert req.exposure.mode == camera.exposure and req.sensor.exposure_s == \
-            camera.exposure_s
+                            (["demo"], SunConfig().elevation_deg)):
+        config = study_config(_args(argv), sun_elevation_deg=elevation)
+        # the study's sections as they are, the camera alone
+        assert config.terrain == TerrainConfig()  # 256 cells of 0.5 m, seed 0
+        assert config.sensors.camera == CameraConfig()  # 512 px, fixed exposure...
+        assert config.sun == SunConfig() and config.spacecraft == SpacecraftConfig()
+        assert config.suite == ["camera"] and config.seed == 0
 
 
 @pytest.mark.parametrize("sensor,section", [("lidar", LidarConfig), ("radar", RadarConfig)])
 def test_scan_builds_the_study_sensor_at_the_study_altitude(sensor, section, tmp_path):
-    from landsight.studies.cli.scan import parse_request
+    from landsight.studies.cli.scan import study_config
 
-    req = parse_request(_args(["scan", sensor, "--out", str(tmp_path / "o")]))
-    s = section()
-    assert req.altitude_m == SpacecraftConfig().altitude_m == 200.0
-    assert (req.model.rows, req.model.cols, req.model.subrays) == (s.beams, s.beams, s.subrays)
-    assert (req.model.noise_m, req.model.range_mode) == (s.noise_m, s.range_mode)
-    assert req.terrain == TerrainConfig()
+    config = study_config(_args(["scan", sensor, "--out", str(tmp_path / "o")]))
+    assert config.spacecraft == SpacecraftConfig() and config.spacecraft.altitude_m == 200.0
+    assert getattr(config.sensors, sensor) == section()
+    assert config.terrain == TerrainConfig() and config.suite == [sensor]
 
 
 def test_truth_builds_the_study_terrain():

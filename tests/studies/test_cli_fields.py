@@ -9,11 +9,16 @@ import pytest
 
 from landsight.studies.cli import build_parser, main
 from landsight.studies.cli.fields import field_help, field_kwargs
-from landsight.studies.config import SiteConfig, SpacecraftConfig, SunConfig, TerrainConfig
+from landsight.studies.config import (
+    SiteConfig,
+    SpacecraftConfig,
+    StudyConfig,
+    SunConfig,
+    TerrainConfig,
+)
 from landsight.studies.config_options import (
     HazardOptions,
     ReportOptions,
-    ScanOptions,
     SelectOptions,
     ThreadsOptions,
 )
@@ -30,7 +35,8 @@ FROM_MODELS = [
     ("hazard", "--window", HazardOptions, "window_m"),
     ("report", "--max-panels", ReportOptions, "max_panels"),
     ("run", "--workers", ThreadsOptions, "workers"),
-    ("scan lidar", "--seed", ScanOptions, "seed"),
+    ("scan lidar", "--seed", StudyConfig, "seed"),
+    ("render", "--seed", StudyConfig, "seed"),
     ("fuse", "--sun-elevation", SunConfig, "elevation_deg"),
     ("fuse", "--sun-azimuth", SunConfig, "azimuth_deg"),
     ("render", "--roll", SpacecraftConfig, "roll_deg"),

@@ -80,3 +80,24 @@ def test_the_writer_writes_what_is_declared_and_nothing_else(tmp_path):
     bad = SensorProducts("probe", {"probe_hazard.tif": hz}, products.fusion)
     with pytest.raises(InputError, match="no writer for a HazardMap as '.tif'"):
         write_products(bad, ["probe_hazard.tif"], tmp_path)
+
+
+def test_a_frame_smaller_than_one_footprint_window_gives_an_unknown_camera_map(variant,
+                                                                             tmp_path):
+    """As a range sensor that saw less ground than one window: the camera's map is all
+    UNKNOWN with a note, the sample runs, and the lidar's map carries the fusion."""
+    from landsight.studies.mapfiles import read_hazard_map
+    from landsight.studies.pipeline import sense_one_sample
+
+    config = parse_study({"suite": ["camera", "lidar"],
+                          "terrain": {"kind": "rockfield", "size_cells": 64},
+                          "spacecraft": {"altitude_m": 60.0},
+                          # 16 px of 0.075 m: 1.2 m across, under the 3.4 m lander
+                          "sensors": {"camera": {"resolution_px": 16, "spp": 1},
+                                      "lidar": {"beams": 32, "subrays": 1,
+                                                "fov_deg": 20.0}}})
+    sensed = sense_one_sample(config, tmp_path)
+    camera = sensed.products[0]
+    assert camera.hazard.unknown.all() and "smaller than one" in camera.hazard.metadata["note"]
+    assert read_hazard_map(tmp_path / "camera_hazard.exr").unknown.all()
+    assert not sensed.products[1].hazard.unknown.all()
