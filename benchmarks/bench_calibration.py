@@ -1,11 +1,11 @@
 """Held-out targets of the calibrated ground rule bases, per terrain and noise level.
 
-Runs the ground calibration of ``landsight calibrate`` (:mod:`landsight.studies.calibrate`,
+Runs the ground calibration of ``landsight calibrate`` (:mod:`landsight.studies.calibration.lidar`,
 the lidar's Table I and the radar's rule base from one scan of both suites) with every
 real DEM of the shared data folder held out (``../shared/data/real/*/dem.tif``; without
 it, only the procedural held-out terrains), checks that it reproduces the shipped
 ``hazard/rules/table1.toml`` and ``hazard/rules/radar.toml``
-(:mod:`landsight.studies.calibrate_repro`: the sets, decisions and method exactly, the
+(:mod:`landsight.studies.calibration.repro`: the sets, decisions and method exactly, the
 scores to a tolerance, as renders differ across CPUs), and prints, per held-out terrain
 and lidar noise level (0.03 / 0.05 / 0.10 m), never pooled:
 
@@ -29,7 +29,7 @@ from pathlib import Path
 
 
 def _dem_lines(v) -> list[str]:
-    from landsight.studies.calibrate_validate import group_targets
+    from landsight.studies.calibration.validate import group_targets
 
     lines = [f"{'held-out terrain':<34} {'precision':>9} {'recall':>7} {'missed':>7} "
              f"{'false alarms':>12}  lidar targets"]
@@ -42,9 +42,9 @@ def _dem_lines(v) -> list[str]:
 
 def main() -> int:
     from landsight.hazard.rulebases import rule_base_path
-    from landsight.studies.calibrate import calibrate_ground
-    from landsight.studies.calibrate_repro import SCORE_TOLERANCE, reproduction_differences
-    from landsight.studies.calibrate_validate import comparison_lines, targets_met
+    from landsight.studies.calibration.lidar import calibrate_ground
+    from landsight.studies.calibration.repro import SCORE_TOLERANCE, reproduction_differences
+    from landsight.studies.calibration.validate import comparison_lines, targets_met
 
     real = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
     dems = sorted(real.glob("*/dem.tif")) if real.is_dir() else []

@@ -6,9 +6,11 @@ ground at every altitude (120-400 m: above the radar's 100 m minimum range; the 
 outermost sub-rays, 22 deg off nadir, land 162 m out at 400 m). Measured side by side in
 one process, each run into its own fresh temporary folder:
 
-* samples/s through Dask (:func:`landsight.studies.runner.run_study`, a LocalCluster of 2 worker
+* samples/s through Dask (:func:`landsight.studies.experiment.runner.run_study`, a LocalCluster of
+2 worker
   processes x 1 thread) against a plain in-process loop over the same samples
-  (:func:`landsight.studies.runner.run_study_inline`, 1 process, 2 Dr.Jit threads); their ratio
+  (:func:`landsight.studies.experiment.runner.run_study_inline`, 1 process, 2 Dr.Jit threads);
+  their ratio
   (target >= 1.0: the engine costs nothing on one machine), both warm - the cluster up and
   its workers past one sample each, the loop past its warm-up sample - since that is
   what every sample of a long study sees; and, beside it, the same Dask run from a cold
@@ -36,7 +38,8 @@ infers a 512^2 camera T-hazard map, fuses, scores and records: about 90 ms besid
 300 ms of one-thread Mitsuba work at 512^2 and 16 spp). The in-process loop gives
 Mitsuba both cores but the pipeline's numpy work only one, so there the share reads
 about 36 %. The workers run without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``
-(:func:`landsight.studies.runner.local_worker_environment`); with it, their numpy stages ran 2-3
+(:func:`landsight.studies.experiment.runner.local_worker_environment`); with it, their numpy stages
+ran 2-3
 times slower than in this process and the share read 40 %.
 
 Run: ``.venv/bin/python benchmarks/bench_study.py [--workers 2] [--threads 2]`` (a few
@@ -68,7 +71,7 @@ MITSUBA_CALLS = (
 #: Further stages of a sample, for the breakdown of the time outside Mitsuba. A function
 #: imported by name into another module is patched there too (second and later entries).
 STAGES = (
-    ("terrain generation", [("landsight.studies.build", "terrain")]),
+    ("terrain generation", [("landsight.studies.config.build", "terrain")]),
     ("scene build, BVH (renderers.scene.build_scene)",
      [("landsight.renderers.scene", "build_scene")]),
     ("ground truth (hazard.truth.ground_truth)", [("landsight.hazard.truth", "ground_truth")]),
@@ -83,19 +86,20 @@ STAGES = (
                                                   ("landsight.renderers.radar", "scan_frame")]),
     ("scan EXR writes", [("landsight.renderers.scan", "write_scan")]),
     ("elevation gridding", [("landsight.hazard.elevation_map", "elevation_from_scan")]),
-    ("elevation GeoTIFF writes", [("landsight.studies.mapfiles", "write_elevation_map")]),
+    ("elevation GeoTIFF writes", [("landsight.studies.products.mapfiles", "write_elevation_map")]),
     ("lidar/radar T-hazard", [("landsight.hazard.thazard", "active_sensor_hazard")]),
-    ("hazard-map EXR writes", [("landsight.studies.mapfiles", "write_hazard_map")]),
+    ("hazard-map EXR writes", [("landsight.studies.products.mapfiles", "write_hazard_map")]),
     ("fusion (align, certainty, F-hazard)", [("landsight.fusion.multisensor", "fuse_sensors")]),
-    ("camera shadow on the fused grid", [("landsight.studies.step", "_shadow_on_grid")]),
+    ("camera shadow on the fused grid", [("landsight.studies.experiment.step", "_shadow_on_grid")]),
     ("site selection", [("landsight.fusion.site", "select_site")]),
-    ("metrics", [("landsight.studies.metrics", "cell_metrics")]),
+    ("metrics", [("landsight.studies.experiment.metrics", "cell_metrics")]),
 )
 
 
 def study_config(sun_elevations=SUN_ELEVATIONS_DEG, altitudes=ALTITUDES_M):
-    """The benchmark study, built in code through :func:`landsight.studies.config.parse_study`."""
-    from landsight.studies.config import parse_study
+    """The benchmark study, built in code through
+    :func:`landsight.studies.config.study.parse_study`."""
+    from landsight.studies.config.study import parse_study
 
     return parse_study({
         "schema_version": 1,
@@ -239,7 +243,7 @@ def _profile_hot_spots(study, out_dir: Path, threads: int, top: int = 12) -> lis
     import cProfile
     import pstats
 
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.experiment.runner import run_study_inline
 
     prof = cProfile.Profile()
     t0 = time.perf_counter()
@@ -272,8 +276,8 @@ def main(argv=None) -> int:
                   else (SUN_ELEVATIONS_DEG, ALTITUDES_M))
 
     from landsight.renderers.backend import set_variant
-    from landsight.studies.runner import run_study, run_study_inline
-    from landsight.studies.sweep import expand_sweep
+    from landsight.studies.experiment.runner import run_study, run_study_inline
+    from landsight.studies.experiment.sweep import expand_sweep
 
     variant = set_variant(threads=args.threads)
     study = study_config(suns, alts)
@@ -303,7 +307,7 @@ def main(argv=None) -> int:
         # loop after its warm-up sample
         from distributed import Client, LocalCluster
 
-        from landsight.studies.runner import local_worker_environment
+        from landsight.studies.experiment.runner import local_worker_environment
 
         with local_worker_environment():  # as run_study's own LocalCluster
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1,

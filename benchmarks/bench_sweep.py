@@ -1,8 +1,8 @@
 """Benchmark of study loading and sweep expansion at 1e5 samples.
 
 A study TOML with a 100 x 1000 sweep (sun elevation x altitude) is loaded
-(:func:`landsight.studies.study_file.load_study`), expanded
-(:func:`landsight.studies.config.expand_sweep`, a lazy
+(:func:`landsight.studies.config.study_file.load_study`), expanded
+(:func:`landsight.studies.experiment.sweep.expand_sweep`, a lazy
 product), and its sample ids and ``study.json`` sample list are computed, as
 ``landsight run`` does before the first task. Time (best of ``--repeats``) and peak
 Python memory (tracemalloc) of that whole step. Targets: <= 2 s and <= 200 MB. The
@@ -36,9 +36,9 @@ def main() -> int:
     args = ap.parse_args()
 
     from landsight.core.errors import InputError
-    from landsight.studies.config import parse_study
-    from landsight.studies.study_file import load_study
-    from landsight.studies.sweep import expand_sweep
+    from landsight.studies.config.study import parse_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.sweep import expand_sweep
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "big.toml"

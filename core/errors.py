@@ -70,7 +70,7 @@ class Bounds(NamedTuple):
     otherwise; None is an open end.
 
     A model declares its fields' bounds once, where the model is; its own checks, the
-    study config (:mod:`landsight.studies.config`) and the CLI read them from there.
+    study config (:mod:`landsight.studies.config.study`) and the CLI read them from there.
     """
 
     low: float | None

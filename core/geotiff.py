@@ -7,7 +7,7 @@ renames it into place
 (:func:`landsight.core.atomic.atomic_path`, so a GeoTIFF gets the same permissions as
 every EXR and PNG product); :func:`read_geotiff` reads one band back with its mask and
 georeferencing. Grids, maps and DEMs are the callers' business
-(:func:`landsight.scenes.dem.save_geotiff`, :mod:`landsight.studies.mapfiles`): here a
+(:func:`landsight.scenes.dem.save_geotiff`, :mod:`landsight.studies.products.mapfiles`): here a
 raster is an array and an ``Affine``.
 """
 

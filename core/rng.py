@@ -57,7 +57,8 @@ STREAMS: dict[str, Stream] = {
                             "procedural terrain (landsight.scenes.procedural) or of those "
                             "added onto a DEM (landsight.scenes.detail)"),
     "spacecraft.attitude_jitter": Stream(entropy=(17,), why="roll, pitch, yaw jitter of a "
-                                         "study's spacecraft (landsight.studies.pipeline)"),
+                                         "study's spacecraft "
+                                         "(landsight.studies.experiment.step)"),
     "camera.los_jitter": Stream(entropy=(0x717,), why="phases of the line-of-sight jitter "
                                 "tones over an exposure (landsight.renderers.optics)"),
     "camera.fixed_pattern": Stream(entropy=(0xF1ED,), why="PRNU and DSNU maps from the "
@@ -67,7 +68,8 @@ STREAMS: dict[str, Stream] = {
     "scan.frame": Stream(why="a range scan's attitude jitter, then its range noise "
                          "(landsight.renderers.scan); the seed's own sequence"),
     "site.targets": Stream(entropy=(0x7A6E7,), why="the landing targets of a sample's "
-                           "[site] targets = random | hazardous (landsight.studies.targets)"),
+                           "[site] targets = random | hazardous "
+                           "(landsight.studies.experiment.targets)"),
 }
 
 def _lookup(table: dict, kind: str, name: str):

@@ -23,7 +23,7 @@ map. A cell seen only by sensors whose certainty is 0 there has no weighted aver
 its H is then the same average with equal weights over the sensors that saw it (a
 default of this project: the value is kept, and ``B = 0`` says it is uncertain).
 
-Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes a :class:`FusedMap` as
+Plain arrays, no files: :mod:`landsight.studies.products.mapfiles` writes a :class:`FusedMap` as
 EXR (and its :meth:`FusedMap.preview` as PNG) and reads it back.
 """
 

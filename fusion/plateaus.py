@@ -10,7 +10,7 @@ fires fully. Eq. 5 then fuses such cells to a finite set of values
 
 A class edge or a landing threshold on one of these values decides whole classes of cells
 by floating-point rounding. :mod:`landsight.hazard.classes` keeps its edges off them and
-the calibrations (:mod:`landsight.studies.calibrate_decision`) keep their thresholds off
+the calibrations (:mod:`landsight.studies.calibration.decision`) keep their thresholds off
 them; the tests enumerate them for up to :data:`MAX_SENSORS` sensors.
 """
 

@@ -16,7 +16,7 @@ that real sensor point clouds go through exactly the same code as simulated ones
   interpolation is undefined), optionally only up to ``max_hole_cells`` cells per hole;
   filled cells stay marked in a separate ``filled`` mask and are no longer UNKNOWN.
 
-Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes the elevation as a
+Plain arrays, no files: :mod:`landsight.studies.products.mapfiles` writes the elevation as a
 GeoTIFF and reads it back.
 """
 

@@ -5,7 +5,7 @@ gray levels 0..255, 255 = safe (light), 0 = unsafe (black). Cells a sensor did
 not observe, or where no rule fired, are UNKNOWN: a boolean mask, never a gray
 level. The same type carries the fused F-hazard map (with a certainty layer).
 
-Plain arrays, no files: :mod:`landsight.studies.mapfiles` writes a map as EXR (and its
+Plain arrays, no files: :mod:`landsight.studies.products.mapfiles` writes a map as EXR (and its
 :meth:`HazardMap.preview` as PNG) and reads it back.
 """
 

@@ -37,8 +37,8 @@ _FACADE = {
     "load_dem": "landsight.scenes.dem",
     "hazard_map": "landsight.hazard.thazard",
     "select_site": "landsight.fusion.site",
-    "run_study": "landsight.studies.runner",
-    "load_study": "landsight.studies.study_file",
+    "run_study": "landsight.studies.experiment.runner",
+    "load_study": "landsight.studies.config.study_file",
     "load_lander": "landsight.hazard.lander",
     "InputError": "landsight.core.errors",
 }
@@ -52,8 +52,8 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from landsight.hazard.lander import load_lander
     from landsight.hazard.thazard import hazard_map
     from landsight.scenes.dem import load_dem
-    from landsight.studies.runner import run_study
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study
 
 
 def __getattr__(name: str):

@@ -48,7 +48,7 @@ class Sun:
     body : str
         The body it shines on (:data:`landsight.scenes.body.BODIES`), recorded with the
         frame; the other fields are not derived from it here
-        (:mod:`landsight.studies.body_defaults` does that).
+        (:mod:`landsight.studies.config.body_defaults` does that).
     """
 
     elevation_deg: float = 30.0

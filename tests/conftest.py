@@ -91,7 +91,7 @@ def _write_map_inputs(root: Path) -> dict[str, Path]:
     from landsight.hazard.maps import HazardMap
     from landsight.scenes.dem import save_geotiff
     from landsight.scenes.grid import GeoGrid
-    from landsight.studies.mapfiles import write_hazard_map
+    from landsight.studies.products.mapfiles import write_hazard_map
 
     grid = GeoGrid(0.0, 8.0, 0.5, 16, 16)
     dem = save_geotiff(root / "dem.tif", np.zeros((16, 16), np.float32), grid)

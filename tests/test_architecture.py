@@ -262,7 +262,9 @@ def test_the_wheel_installs_only_landsight(tmp_path):
 
 #: The modules that run a sample: they loop over sensor objects
 #: (:mod:`landsight.studies.sensors`) and name none of them.
-PIPELINE_MODULES = ("step", "pipeline", "descent", "runner", "windowing", "targets", "world")
+PIPELINE_MODULES = ("experiment.step", "experiment.pipeline", "experiment.descent",
+                    "experiment.runner", "experiment.windowing", "experiment.targets",
+                    "experiment.world", "cli.sample")
 SENSOR_WORDS = ("camera", "lidar", "radar")
 
 
@@ -297,3 +299,72 @@ def test_the_sensor_name_check_sees_branches(tmp_path):
                  'def f(name, config):\n    if name == "lidar":\n'
                  '        return config.sensors.radar\n')
     assert _sensor_names_in_code(f) == [(3, "lidar"), (4, ".radar")]
+
+
+#: The parts of studies/ (issue 25 point 6), each importing only the parts before it.
+STUDY_PARTS = ("config", "products", "sensors", "experiment", "report", "calibration", "cli")
+#: What each part may import of the others.
+PART_ALLOWED = {"config": set(), "products": {"config"}, "sensors": {"config", "products"},
+                "experiment": {"config", "products", "sensors"},
+                "report": {"config", "products", "sensors", "experiment"},
+                "calibration": {"config", "products", "sensors", "experiment"},
+                "cli": set(STUDY_PARTS) - {"cli"}}
+
+
+def test_studies_shows_its_parts():
+    """studies/ holds its parts as sub-packages (and the shipped study configs), no flat
+    modules beside them."""
+    top = ROOT / "studies"
+    modules = sorted(p.name for p in top.glob("*.py"))
+    assert modules == ["__init__.py", "__main__.py"], modules
+    packages = sorted(p.name for p in top.iterdir() if (p / "__init__.py").is_file())
+    assert packages == sorted(STUDY_PARTS), packages
+
+
+def _part(module: str) -> str | None:
+    """The part of studies/ a module is in (None: outside studies/, or its ``__main__``)."""
+    parts = module.split(".")
+    return parts[2] if len(parts) > 2 and parts[1] == "studies" and parts[2] in PART_ALLOWED \
+        else None
+
+
+def _wrong_part_arrows(edges) -> list[str]:
+    return sorted(f"{a} -> {b}" for a, b in edges
+                  if _part(a) and _part(b) and _part(a) != _part(b)
+                  and _part(b) not in PART_ALLOWED[_part(a)])
+
+
+def test_the_parts_of_studies_import_one_way():
+    edges = list(_graph().edges)
+    assert any(_part(a) == "experiment" and _part(b) == "sensors" for a, b in edges)
+    wrong = _wrong_part_arrows(edges)
+    assert not wrong, wrong
+
+
+def test_the_part_check_sees_a_wrong_arrow():
+    # the check above would pass on a graph without edges: it finds a wrong one
+    edges = [("landsight.studies.config.study", "landsight.studies.experiment.sweep"),
+             ("landsight.studies.experiment.step", "landsight.studies.sensors.base")]
+    assert _wrong_part_arrows(edges) == ["landsight.studies.config.study -> "
+                                         "landsight.studies.experiment.sweep"]
+
+
+@pytest.mark.parametrize("part", [p for p in STUDY_PARTS if p != "cli"])
+def test_every_part_names_its_public_api(part):
+    """A part's ``__init__`` documents it and names what it exports (``__all__``); each
+    name is defined in the part (no re-export of another layer's object), and loading the
+    part loads none of its modules until a name is used (scikit-image's lazy loading)."""
+    import importlib
+
+    code = (f"import sys, landsight.studies.{part} as p; "
+            f"print(sorted(m for m in sys.modules if m.startswith(p.__name__ + '.')))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            check=True).stdout.strip()
+    assert loaded == "[]", loaded
+    pkg = importlib.import_module(f"landsight.studies.{part}")
+    assert pkg.__doc__ and len(pkg.__all__) >= 2
+    for name in pkg.__all__:
+        value = getattr(pkg, name)
+        home = getattr(value, "__module__", None)
+        if home is not None and not isinstance(value, (str, tuple, list, dict)):
+            assert home.startswith(f"landsight.studies.{part}."), (name, home)

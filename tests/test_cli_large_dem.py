@@ -86,11 +86,11 @@ def test_a_small_dem_renders_as_before(variant, tmp_path, capsys):
     from landsight.renderers.scene import build_scene
     from landsight.scenes.dem import load_dem
     from landsight.scenes.pose import Attitude, Pose
-    from landsight.studies import build
-    from landsight.studies.body_defaults import resolve_study
     from landsight.studies.cli import build_parser
     from landsight.studies.cli.render import study_config
-    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.config import build
+    from landsight.studies.config.body_defaults import resolve_study
+    from landsight.studies.experiment.pipeline import sample_seed
 
     dem = _write(tmp_path / "small.tif", 300, cell=0.5)
     argv = ["render", "--dem", str(dem), "--altitude", "40", "--pitch", "10", "--resolution",
@@ -144,7 +144,7 @@ def test_scan_of_a_large_dem_reads_a_window(variant, tmp_path, capsys):
                "50", "--beams", "32", "--fov-deg", "30", "--subrays", "4", "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 0, err
-    from landsight.studies.mapfiles import read_elevation_map
+    from landsight.studies.products.mapfiles import read_elevation_map
 
     z, unknown, grid = read_elevation_map(out / "lidar_elevation.tif")
     whole = load_dem(dem)

@@ -12,7 +12,7 @@ from landsight.core import exr
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
-from landsight.studies.mapfiles import write_hazard_map
+from landsight.studies.products.mapfiles import write_hazard_map
 
 
 @pytest.fixture

@@ -37,7 +37,7 @@ def test_render_writes_exactly_exr_and_png(variant, tmp_path, capsys):
     assert frame.shape == (24, 24) and frame.valid.all()  # the study's 200 m: all terrain
     meta = frame.metadata
     from landsight.core.rng import derived_seed
-    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.experiment.pipeline import sample_seed
 
     assert meta["seed"] == derived_seed(sample_seed(4, {}), "sensor", "camera")
     # over the terrain's centre (a procedural terrain's is the world origin)

@@ -17,8 +17,8 @@ def test_render_with_a_lander_preset_writes_its_truth_per_pixel(variant, tmp_pat
     from landsight.hazard.lander import load_lander
     from landsight.hazard.truth import ground_truth
     from landsight.renderers.frame import read_frame
-    from landsight.studies import build
-    from landsight.studies.config import TerrainConfig
+    from landsight.studies.config import build
+    from landsight.studies.config.study import TerrainConfig
 
     out = tmp_path / "o"
     assert main(["render", *SMALL, "--lander", "apollo-lm", "--out", str(out)]) == 0, \
@@ -43,7 +43,7 @@ def test_render_with_a_lander_preset_writes_its_truth_per_pixel(variant, tmp_pat
     assert {0.0, 1.0} <= set(np.unique(frame.truth_safe[~np.isnan(frame.truth_safe)]))
     side = json.loads((out / "camera.json").read_text())
     from landsight.core.rng import derived_seed
-    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.experiment.pipeline import sample_seed
 
     # the sampler's seed: the camera's stream of a one-sample study of seed 2
     assert {"truth_safe", "truth_hazard"} <= set(side["channels"])
@@ -63,7 +63,7 @@ def test_render_always_writes_the_truth_of_the_default_lander(variant, tmp_path,
     """As in a study sample: without lander options the truth is the study's default
     lander's; the image itself does not depend on the lander."""
     from landsight.renderers.frame import read_frame
-    from landsight.studies.config import LanderConfig
+    from landsight.studies.config.study import LanderConfig
 
     out = tmp_path / "o"
     assert main(["render", *SMALL, "--out", str(out)]) == 0, capsys.readouterr().err

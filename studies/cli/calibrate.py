@@ -4,7 +4,7 @@ lander-contact truth.
 ``--rules`` says which (in the order to run them, each using the files before it):
 
 ``table1`` (default)
-    :mod:`landsight.studies.calibrate`: scans the calibration suite of procedural terrains
+    :mod:`landsight.studies.calibration.lidar`: scans the calibration suite of procedural terrains
     with the lidar, fits the Table I set breakpoints and the landing decision (precision
     of the landable calls first, then recall), validates them and the paper-reading sets
     on the held-out suite (other seeds, mixtures, every ``--held-out-dem`` at several
@@ -14,13 +14,13 @@ lander-contact truth.
             --held-out-dem path/to/mars_gale_1m/dem.tif --held-out-dem ...
 
 ``radar``
-    :mod:`landsight.studies.calibrate_radar`, the slope-only sets and decision at the
+    :mod:`landsight.studies.calibration.radar`, the slope-only sets and decision at the
     radar's cells from the same scans: ``hazard/rules/radar.toml``.
 ``camera``
-    :mod:`landsight.studies.calibrate_camera`, the eq. 1 sets and decision on rendered
+    :mod:`landsight.studies.calibration.camera`, the eq. 1 sets and decision on rendered
     frames: ``hazard/rules/camera.toml``.
 ``fused``
-    :mod:`landsight.studies.calibrate_fused`, the fused map's decision per form of eq. 5
+    :mod:`landsight.studies.calibration.fused`, the fused map's decision per form of eq. 5
     on real study samples made with the files above: ``fusion/decisions/fused.toml``.
 
 The DEMs are those of the real-data collection (docs/data.md). The default lander is the
@@ -102,8 +102,8 @@ def run(args) -> int:
         return _camera(args, out, lander)
     if args.rules == "fused":
         return _fused(args, out)
-    from landsight.studies.calibrate import calibrate_ground
-    from landsight.studies.calibrate_validate import comparison_lines, targets_met
+    from landsight.studies.calibration.lidar import calibrate_ground
+    from landsight.studies.calibration.validate import comparison_lines, targets_met
 
     g = calibrate_ground(args.held_out_dem, quick=args.quick, lander=lander, progress=True)
     text, f, v_cal, v_paper = g.table1 if args.rules == "table1" else g.radar
@@ -119,8 +119,8 @@ def run(args) -> int:
 
 
 def _camera(args, out: Path, lander) -> int:
-    from landsight.studies.calibrate_camera import run_camera_calibration
-    from landsight.studies.calibrate_validate import group_targets
+    from landsight.studies.calibration.camera import run_camera_calibration
+    from landsight.studies.calibration.validate import group_targets
 
     if args.held_out_dem:
         raise InputError("--held-out-dem", "the camera calibration renders procedural "
@@ -144,8 +144,8 @@ def _camera(args, out: Path, lander) -> int:
 
 
 def _fused(args, out: Path) -> int:
-    from landsight.studies.calibrate_fused import run_fused_calibration
-    from landsight.studies.calibrate_validate import group_targets
+    from landsight.studies.calibration.fused import run_fused_calibration
+    from landsight.studies.calibration.validate import group_targets
 
     text, fits, vals = run_fused_calibration(args.held_out_dem, quick=args.quick,
                                              progress=False)

@@ -2,7 +2,7 @@
 
 Samples that differ only in the compared key (and share the replicate) saw the same
 frames (common random numbers), so they are compared pair by pair
-(:mod:`landsight.studies.paired`). Pairs whose samples share a world and sensor draws
+(:mod:`landsight.studies.report.paired`). Pairs whose samples share a world and sensor draws
 (e.g. samples differing only in the landing target) are one cluster, and the intervals
 resample the clusters: the safe-landing endpoint with McNemar's exact test and
 Newcombe's interval where each cluster is one pair with one target, a cluster bootstrap
@@ -80,9 +80,9 @@ def _print(c, args) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from landsight.studies.paired import paired_comparison, stratified
-    from landsight.studies.results import load_results
-    from landsight.studies.store import atomic_write_bytes
+    from landsight.studies.products.store import atomic_write_bytes
+    from landsight.studies.report.paired import paired_comparison, stratified
+    from landsight.studies.report.results import load_results
 
     root = Path(args.dir)
     records = load_results(root).records  # refuses what is not this study's

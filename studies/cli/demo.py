@@ -108,7 +108,7 @@ def _run(args: argparse.Namespace) -> int:
     frame = frames[0]
     altitude_m = float(frame.metadata["pose"]["z_m"])
     width_px = frame.dn.shape[1]
-    from landsight.studies import build
+    from landsight.studies.config import build
 
     fov_x_deg = build.camera(camera).fov_x_deg
     say(args, f"terrain {terrain.name}: {terrain.shape[0]} x {terrain.shape[1]} cells of "

@@ -1,7 +1,7 @@
 """``add_argument`` keywords from a model's field: help, range and default said once.
 
 An option that fills a model's field (a study section, or a command's own options model,
-:mod:`landsight.studies.config_options`) states in its help the range and default that
+:mod:`landsight.studies.config.options`) states in its help the range and default that
 field declares, so that no number of a range or default is written in a CLI module. The
 option's value stays None until given: the model's default then applies, and the model
 validates what was given (:func:`landsight.studies.cli.sections.fill`).
@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.validation import allowed_interval
 
 #: ``default=`` of :func:`field_kwargs`: say the model's own default.
 MODEL_DEFAULT = object()
@@ -81,7 +81,7 @@ def add_config_option(group, option: str, section: type[BaseModel], key: str, he
     option : str
         The option's name (``--resolution``).
     section : pydantic model class
-        The study section (or :mod:`landsight.studies.config_options` model) it fills.
+        The study section (or :mod:`landsight.studies.config.options` model) it fills.
     key : str
         The field it fills.
     help : str

@@ -1,7 +1,8 @@
 """``landsight fuse``: fuse the sensors' T-hazard maps of one frame.
 
 Input files: in every ``DIR`` given, each ``*.exr`` whose landsight header has a
-``grid`` and a ``sensor`` (as :func:`landsight.studies.mapfiles.write_hazard_map` records them, e.g.
+``grid`` and a ``sensor`` (as :func:`landsight.studies.products.mapfiles.write_hazard_map` records
+them, e.g.
 ``camera.hazard.exr``, ``lidar.hazard.exr``, ``radar.hazard.exr``) is one sensor's map;
 files whose sensor is ``fused``, ``truth`` or ``unknown`` and files without a grid (raw
 frames, scans) are skipped. Two maps of the same sensor are an error.
@@ -60,7 +61,7 @@ from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.output import result, say
 from landsight.studies.cli.renamed import add_removed_option
 from landsight.studies.cli.sections import add_config_option, fill
-from landsight.studies.config import FusionConfig, RulesConfig, SpacecraftConfig, SunConfig
+from landsight.studies.config.study import FusionConfig, RulesConfig, SpacecraftConfig, SunConfig
 
 SKIPPED_SENSORS = ("fused", "truth", "unknown", "")
 
@@ -160,7 +161,7 @@ def sample_settings(dirs) -> dict:
     ``altitude_m``, ``sun_elevation_deg``, ``sun_azimuth_deg``, ``certainty_rules``, the
     lander's ``footprint_m`` and the fusion's ``form``, ``placement``, ``resample`` and
     ``grid_cell_size`` (empty where no folder is a sample's)."""
-    from landsight.studies.store import read_json
+    from landsight.studies.products.store import read_json
 
     for d in dirs:
         record = Path(d) / "record.json"
@@ -169,7 +170,7 @@ def sample_settings(dirs) -> dict:
         config = read_json(record).get("config", {})
         craft, sun = config.get("spacecraft", {}), config.get("sun", {})
         fusion, rules = config.get("fusion", {}), config.get("rules", {})
-        from landsight.studies.results import lander_footprint_m
+        from landsight.studies.report.results import lander_footprint_m
 
         found = {"altitude_m": craft.get("altitude_m"),
                  "footprint_m": lander_footprint_m(config),
@@ -249,7 +250,7 @@ def run(args) -> int:
     from landsight.fusion.sensors import SensorMapInput
     from landsight.scenes.image_grid import ImageGrid
     from landsight.scenes.pose import Pose
-    from landsight.studies.mapfiles import (
+    from landsight.studies.products.mapfiles import (
         read_hazard_map,
         write_fused_geotiff,
         write_fused_map,
@@ -334,7 +335,7 @@ def run(args) -> int:
     if not args.allow_disjoint:
         _check_overlap(ground_maps)
     if cell is not None and ground_maps:
-        from landsight.studies.sizes import fused_grid_bytes, require_memory
+        from landsight.studies.config.sizes import fused_grid_bytes, require_memory
 
         b = np.array([m.grid.bounds for _, m in ground_maps])
         w, h = b[:, 2].max() - b[:, 0].min(), b[:, 3].max() - b[:, 1].min()

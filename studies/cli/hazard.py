@@ -43,8 +43,8 @@ from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.options import add_lander_options
 from landsight.studies.cli.output import result, say
 from landsight.studies.cli.sections import add_config_option, fill, lander_from_args
-from landsight.studies.config import RulesConfig, SpacecraftConfig
-from landsight.studies.config_options import HazardOptions
+from landsight.studies.config.options import HazardOptions
+from landsight.studies.config.study import RulesConfig, SpacecraftConfig
 
 log = get_logger(__name__)
 
@@ -223,7 +223,7 @@ def _run(args) -> int:
     )
     from landsight.scenes.dem import dem_info, load_dem
     from landsight.studies.cli.options import HAZARD_BYTES_PER_CELL, require_memory
-    from landsight.studies.mapfiles import (
+    from landsight.studies.products.mapfiles import (
         LANDABLE_CHANNEL,
         write_hazard_geotiff,
         write_hazard_png,

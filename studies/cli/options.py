@@ -9,7 +9,7 @@ from __future__ import annotations
 from landsight.renderers.backend import THREADS_RANGE  # noqa: F401  (the commands' help)
 
 # the memory estimates are the study's own (one estimate for commands and studies)
-from landsight.studies.sizes import (  # noqa: F401  (the commands import them from here)
+from landsight.studies.config.sizes import (  # noqa: F401  (the commands import them from here)
     HAZARD_BYTES_PER_CELL,
     SCENE_BYTES_PER_CELL,
     TRUTH_BYTES_PER_CELL,
@@ -42,7 +42,7 @@ def add_terrain_options(group, seed_option: str = "--seed", old_cell_size: bool 
     from landsight.scenes.procedural import TERRAIN_KINDS
     from landsight.studies.cli.fields import add_config_option
     from landsight.studies.cli.renamed import add_removed_option
-    from landsight.studies.config import TerrainConfig
+    from landsight.studies.config.study import TerrainConfig
 
     add_config_option(group, "--terrain", TerrainConfig, "kind",
                       f"procedural terrain: {', '.join(TERRAIN_KINDS)}", "KIND",
@@ -67,7 +67,7 @@ def add_dem_read_option(group) -> None:
     (:mod:`landsight.scenes.dem_window`)."""
     from landsight.scenes.dem_window import DEM_READS
     from landsight.studies.cli.fields import add_config_option
-    from landsight.studies.config import TerrainConfig
+    from landsight.studies.config.study import TerrainConfig
 
     add_config_option(group, "--dem-read", TerrainConfig, "dem_read",
                       "how the --dem is read: auto (whole up to 4096^2 posts, else the window "
@@ -81,7 +81,7 @@ def add_detail_options(group) -> None:
     ``terrain.detail_cell_size_m`` keys."""
     from landsight.scenes.rocks import K_RANGE
     from landsight.studies.cli.fields import add_config_option
-    from landsight.studies.config import TerrainConfig
+    from landsight.studies.config.study import TerrainConfig
 
     kinds_own = "default: the kind's own, none on a DEM"
     add_config_option(group, "--rock-abundance", TerrainConfig, "rock_abundance",
@@ -99,7 +99,7 @@ def add_detail_options(group) -> None:
 
 def add_body_option(group) -> None:
     """``--body`` (``render``, ``demo``, ``scan``): the body the terrain lies on
-    (:mod:`landsight.studies.body_defaults`; checked there, naming ``--body``)."""
+    (:mod:`landsight.studies.config.body_defaults`; checked there, naming ``--body``)."""
     from landsight.scenes.body import BODY_NAMES, DEFAULT_BODY
 
     group.add_argument("--body", default=None, metavar="BODY",
@@ -110,49 +110,45 @@ def add_body_option(group) -> None:
 
 
 def add_lander_options(parser, headings: bool = True) -> None:
-    """The lander options shared by ``truth`` and ``hazard`` (see
-    :mod:`landsight.hazard.lander`)."""
-    from landsight.hazard.lander import (
-        FOOTPRINT_M_RANGE,
-        OBSTACLE_M_RANGE,
-        PAD_COUNT_RANGE,
-        SLOPE_DEG_RANGE,
-        YAW_DEG_RANGE,
-        YAW_SAMPLES_RANGE,
-        available_landers,
-    )
+    """The lander options shared by ``truth``, ``hazard``, ``render`` and ``select``: the
+    study's ``lander`` section, each option's range that of its field (the
+    :class:`landsight.hazard.lander.LanderSpec`'s), its default the preset's, else the
+    LanderSpec's."""
+    from landsight.hazard.lander import LanderSpec, available_landers
+    from landsight.studies.cli.fields import add_config_option
     from landsight.studies.cli.renamed import add_removed_option
+    from landsight.studies.config.study import LanderConfig
 
+    spec = LanderSpec()
     g = parser.add_argument_group("lander (a preset, then any value given here)")
     g.add_argument("--lander", default=None, metavar="PRESET|TOML",
                    help=f"lander preset ({', '.join(available_landers())}) or a lander TOML "
                         "file (default: a 4 m plate on 4 pads, 15 deg, 0.5 m)")
-    g.add_argument("--plate-diameter", dest="plate_diameter",
-                   default=None, metavar="M",
-                   help=f"base plate diameter, metres, {FOOTPRINT_M_RANGE.describe()}")
-    g.add_argument("--pads", default=None, metavar="N",
-                   help=f"number of footpads, [{PAD_COUNT_RANGE[0]}, {PAD_COUNT_RANGE[1]}], "
-                        "evenly spaced on the plate's rim")
-    pad = FOOTPRINT_M_RANGE._replace(high_inclusive=False)  # below the plate's diameter
-    g.add_argument("--pad-diameter", default=None, metavar="M",
-                   help=f"footpad diameter, metres, {pad.describe()}, below the plate "
-                        "diameter (default: 1/8 of the plate)")
-    g.add_argument("--clearance", dest="clearance", default=None,
-                   metavar="M", help="belly clearance (largest obstacle), metres, "
-                                     f"{OBSTACLE_M_RANGE.describe()}")
-    g.add_argument("--tilt-limit", dest="tilt_limit", default=None,
-                   metavar="DEG",
-                   help=f"tilt (slope) limit, degrees in {SLOPE_DEG_RANGE.describe()}")
+    own = lambda v, unit="": f"default: the preset's, else {v:g}{unit}"  # noqa: E731
+    add_config_option(g, "--plate-diameter", LanderConfig, "footprint_m",
+                      "base plate diameter, metres", "M", own(spec.footprint_m, " m"),
+                      dest="plate_diameter")
+    add_config_option(g, "--pads", LanderConfig, "pad_count",
+                      "number of footpads, evenly spaced on the plate's rim", "N",
+                      own(spec.pad_count))
+    add_config_option(g, "--pad-diameter", LanderConfig, "pad_diameter_m",
+                      "footpad diameter, metres, below the plate diameter", "M",
+                      "default: the preset's, else 1/8 of the plate")
+    add_config_option(g, "--clearance", LanderConfig, "obstacle_limit_m",
+                      "belly clearance (largest obstacle), metres", "M",
+                      own(spec.obstacle_limit_m, " m"), dest="clearance")
+    add_config_option(g, "--tilt-limit", LanderConfig, "slope_limit_deg",
+                      "tilt (slope) limit, degrees", "DEG", own(spec.slope_limit_deg, " deg"),
+                      dest="tilt_limit")
     for old, new in (("--lander-footprint", "--plate-diameter"),
                      ("--obstacle-limit", "--clearance"), ("--slope-limit", "--tilt-limit")):
         add_removed_option(g, old, new)
     if headings:
         y = g.add_mutually_exclusive_group()
-        y.add_argument("--yaws", default=None, metavar="N",
-                       help="headings sampled when the lander's heading is unknown, "
-                            f"[{YAW_SAMPLES_RANGE[0]}, {YAW_SAMPLES_RANGE[1]}] "
-                            "(default: a pad moves at most half a cell between headings)")
-        y.add_argument("--yaw", default=None, metavar="DEG",
-                       help="one known heading, degrees counter-clockwise from east, "
-                            f"{YAW_DEG_RANGE.describe()}")
+        add_config_option(y, "--yaws", LanderConfig, "yaw_samples",
+                          "headings sampled when the lander's heading is unknown", "N",
+                          "default: a pad moves at most half a cell between headings")
+        add_config_option(y, "--yaw", LanderConfig, "yaw_deg",
+                          "one known heading, degrees counter-clockwise from east", "DEG",
+                          "default: unknown, every heading sampled")
 

@@ -14,10 +14,10 @@ The terrain is procedural (``--terrain``, :func:`landsight.scenes.procedural.gen
 real DEM (``--dem``, :func:`landsight.scenes.dem.load_dem`). The camera flies over the
 terrain's centre, ``--altitude`` metres (the study's default 200 m) above its median
 elevation. A DEM of more than 4096^2 posts is read by window as a study reads it
-(``--dem-read``, :mod:`landsight.studies.windowing`). ``--seed`` is the study's seed (the
+(``--dem-read``, :mod:`landsight.studies.experiment.windowing`). ``--seed`` is the study's seed (the
 sampler's and the noise's streams, and the terrain's unless ``--terrain-seed``).
 
-``--body`` (else the DEM's CRS radius, else mars; :mod:`landsight.studies.body_defaults`)
+``--body`` (else the DEM's CRS radius, else mars; :mod:`landsight.studies.config.body_defaults`)
 sets the sun's distance and irradiance and the default reflectance; the frame records it.
 
 Radiometric fidelity: ``--reflectance`` picks the surface model (Lambert or the regolith
@@ -38,7 +38,6 @@ from pathlib import Path
 
 from landsight.core.errors import InputError
 from landsight.scenes.terrain import Terrain
-from landsight.studies.body_defaults import CLI_OPTIONS, resolve
 from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.options import SCENE_BYTES_PER_CELL
 from landsight.studies.cli.scene_options import (  # noqa: F401  (demo and scripts use them)
@@ -54,7 +53,8 @@ from landsight.studies.cli.sections import (
     terrain_section,
     threads_option,
 )
-from landsight.studies.config import (
+from landsight.studies.config.body_defaults import CLI_OPTIONS, resolve
+from landsight.studies.config.study import (
     CameraConfig,
     LanderConfig,
     SensorsConfig,
@@ -63,7 +63,7 @@ from landsight.studies.config import (
     SunConfig,
     SurfaceConfig,
 )
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.validation import allowed_interval
 
 log = get_logger(__name__)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from landsight.studies.cli.sections import add_config_option
-from landsight.studies.config_options import ReportOptions
+from landsight.studies.config.options import ReportOptions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,8 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from landsight.studies.cli.sections import fill
-    from landsight.studies.config_options import ReportOptions
-    from landsight.studies.report import build_report
+    from landsight.studies.config.options import ReportOptions
+    from landsight.studies.report.page import build_report
 
     # before any figure
     panels = fill(ReportOptions, {"max_panels": ("--max-panels", args.max_panels)}).max_panels

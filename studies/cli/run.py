@@ -50,9 +50,9 @@ def _check_scheduler(address: str) -> None:
 def _run(args: argparse.Namespace) -> int:
     from landsight.core.errors import InputError
     from landsight.studies.cli.sections import fill
-    from landsight.studies.config_options import ThreadsOptions
-    from landsight.studies.runner import run_study
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.options import ThreadsOptions
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study
 
     if args.workers is not None:
         args.workers = fill(ThreadsOptions, {"workers": ("--workers", args.workers)}).workers

@@ -1,7 +1,7 @@
 """The commands that sense (``render``, ``scan``) as one-sample studies.
 
 A command fills the sections of a study config from its options and runs the sensing of
-that study's only sample (:func:`landsight.studies.pipeline.sense_one_sample`): the same
+that study's only sample (:func:`landsight.studies.experiment.pipeline.sense_one_sample`): the same
 world, pose, seeds, sensor objects and products writer as ``landsight run``, so that a
 command and a one-sample study with the same settings write bit-identical files under the
 same names. Errors that only the run can find (a footprint off the terrain) name the
@@ -16,8 +16,8 @@ from pathlib import Path
 
 from landsight.core.errors import InputError
 from landsight.studies.cli.logs import get_logger
-from landsight.studies.config import StudyConfig
-from landsight.studies.pipeline import SensedSample, sense_one_sample
+from landsight.studies.config.study import StudyConfig
+from landsight.studies.experiment.pipeline import SensedSample, sense_one_sample
 
 log = get_logger(__name__)
 
@@ -58,8 +58,8 @@ def _say_views(sensed: SensedSample) -> None:
     off the terrain (:func:`landsight.studies.cli.windows.crop_warnings`)."""
     from landsight.scenes.dem_window import View, terrain_site
     from landsight.studies.cli.windows import crop_warnings
+    from landsight.studies.experiment.step import spacecraft_pose
     from landsight.studies.sensors import build_sensors
-    from landsight.studies.step import spacecraft_pose
 
     terrain = sensed.world.terrain
     window = terrain.metadata.get("window")

@@ -33,8 +33,6 @@ import math
 from landsight.core.errors import InputError
 from landsight.renderers.beam_sensor import FIELD_RANGES as BEAM_RANGES
 from landsight.renderers.ray_budget import BEAM_RAY_BYTES
-from landsight.studies import build
-from landsight.studies.body_defaults import body_for
 from landsight.studies.cli.logs import get_logger
 from landsight.studies.cli.options import (
     SCENE_BYTES_PER_CELL,
@@ -53,7 +51,11 @@ from landsight.studies.cli.sections import (
     terrain_section,
     threads_option,
 )
-from landsight.studies.config import (
+from landsight.studies.config import build
+from landsight.studies.config.body_defaults import body_for
+from landsight.studies.config.options import ScanOptions
+from landsight.studies.config.sizes import elevation_map_bytes
+from landsight.studies.config.study import (
     LidarConfig,
     RadarConfig,
     SensorsConfig,
@@ -61,10 +63,8 @@ from landsight.studies.config import (
     StudyConfig,
     SurfaceConfig,
 )
-from landsight.studies.config_options import ScanOptions
+from landsight.studies.config.validation import allowed_interval
 from landsight.studies.sensors.beam import elevation_cell_m
-from landsight.studies.sizes import elevation_map_bytes
-from landsight.studies.validation import allowed_interval
 
 log = get_logger(__name__)
 

@@ -20,14 +20,14 @@ from landsight.studies.cli.options import (
     add_terrain_options,
 )
 from landsight.studies.cli.sections import add_config_flag, add_config_option
-from landsight.studies.config import (
+from landsight.studies.config.study import (
     CameraConfig,
     SpacecraftConfig,
     StudyConfig,
     SunConfig,
     SurfaceConfig,
 )
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.validation import allowed_interval
 
 #: A nadir footprint spanning this fraction of the terrain's shorter side: the camera
 #: height the render benchmarks fly (the commands fly ``spacecraft.altitude_m``).

@@ -2,10 +2,10 @@
 
 A command does not check its numbers itself: it names, for each option, the config
 key it fills (``--resolution`` -> ``sensors.camera.resolution_px``), and the section's
-pydantic model (:mod:`landsight.studies.config`) validates the values with the ranges
+pydantic model (:mod:`landsight.studies.config.study`) validates the values with the ranges
 the models below define. An error comes back as one line naming the *option*
 (:class:`landsight.core.errors.InputError`), never the config key the user did not type.
-The models are then built from the section by :mod:`landsight.studies.build`, as the
+The models are then built from the section by :mod:`landsight.studies.config.build`, as the
 study pipeline does.
 """
 
@@ -25,8 +25,8 @@ from landsight.studies.cli.fields import (  # noqa: F401  (the commands import t
     add_config_flag,
     add_config_option,
 )
-from landsight.studies.config import TerrainConfig
-from landsight.studies.validation import validation_message
+from landsight.studies.config.study import TerrainConfig
+from landsight.studies.config.validation import validation_message
 
 Section = TypeVar("Section", bound=BaseModel)
 
@@ -59,7 +59,7 @@ def fill(section: type[Section], values: Mapping[str, tuple[str, Any]]) -> Secti
     Parameters
     ----------
     section : pydantic model class
-        The study-config section (e.g. :class:`landsight.studies.config.CameraConfig`).
+        The study-config section (e.g. :class:`landsight.studies.config.study.CameraConfig`).
     values : mapping
         ``config key -> (option name, raw value)``; a raw value of None leaves the key
         at the section's default.
@@ -161,8 +161,8 @@ def _check_dem_memory(cfg: TerrainConfig, bytes_per_cell: float, what: str,
 
 def load_terrain(cfg: TerrainConfig, window=None) -> Terrain:
     """The terrain of a ``terrain`` section (only ``window`` of a large DEM where given,
-    :func:`landsight.studies.build.terrain`); errors name the option."""
-    from landsight.studies import build
+    :func:`landsight.studies.config.build.terrain`); errors name the option."""
+    from landsight.studies.config import build
 
     try:
         return build.terrain(cfg, window=window)
@@ -176,7 +176,7 @@ def load_terrain(cfg: TerrainConfig, window=None) -> Terrain:
 def lander_section(args):
     """The study's ``lander`` section of the lander options, checked as a
     :class:`landsight.hazard.lander.LanderSpec` (its checks are the LanderSpec's own)."""
-    from landsight.studies.config import LanderConfig
+    from landsight.studies.config.study import LanderConfig
 
     values = {
         "preset": ("--lander", args.lander),
@@ -210,7 +210,7 @@ def lander_from_args(args):
 
 def threads_option(args) -> int | None:
     """``--threads`` (before or after the command) as validated by its model, or None."""
-    from landsight.studies.config_options import ThreadsOptions
+    from landsight.studies.config.options import ThreadsOptions
 
     return fill(ThreadsOptions, {"threads": ("--threads", getattr(args, "threads", None))}
                 ).threads

@@ -1,9 +1,10 @@
 """``landsight select``: choose a landing site on a hazard or fused map.
 
 Reads a ``hazard.exr`` (a T-hazard map written by
-:func:`landsight.studies.mapfiles.write_hazard_map`, value channel ``T``; certainty is then 1
+:func:`landsight.studies.products.mapfiles.write_hazard_map`, value channel ``T``; certainty is
+then 1
 wherever the map is known) or a ``fused.exr`` (channels ``H``, ``B``, ``unknown``,
-:func:`landsight.studies.mapfiles.write_fused_map`) and applies
+:func:`landsight.studies.products.mapfiles.write_fused_map`) and applies
 :func:`landsight.fusion.site.select_site` (footprint-aware, the default) or, with ``--paper``,
 the paper's cell rule :func:`landsight.fusion.site.select_site_paper`. A site is a
 landable cell (the map's ``landable`` channel: its landing decision,
@@ -29,9 +30,9 @@ from landsight.hazard.lander import LanderSpec
 from landsight.studies.cli.output import result, say
 from landsight.studies.cli.renamed import add_removed_option
 from landsight.studies.cli.sections import add_config_flag, add_config_option, fill
-from landsight.studies.config import LanderConfig, SiteConfig
-from landsight.studies.config_options import SelectOptions
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.options import SelectOptions
+from landsight.studies.config.study import LanderConfig, SiteConfig
+from landsight.studies.config.validation import allowed_interval
 
 #: Where a target may lie: on the body's map (the study's [site] range).
 _WHERE = allowed_interval(SiteConfig, ['target_x_m'])
@@ -88,7 +89,7 @@ def register(subparsers) -> None:
 def load_map(path: str):
     """``(HazardMap, certainty or None)`` from a fused.exr or a hazard.exr."""
     from landsight.core.exr import read_exr
-    from landsight.studies.mapfiles import read_fused_map, read_hazard_map
+    from landsight.studies.products.mapfiles import read_fused_map, read_hazard_map
 
     channels, meta = read_exr(path)
     if "grid" not in meta:

@@ -14,7 +14,8 @@ Output, in ``--out`` (created):
   grid, the lander and the truth model in the header (``plane-fit``: ``slope_deg`` and
   ``obstacle_m`` instead of tilt and protrusion);
 * ``truth.tif``: a byte GeoTIFF, 255 safe / 0 unsafe / nodata 127 for UNKNOWN
-  (:func:`landsight.studies.mapfiles.write_truth_geotiff`), with the DEM's CRS and transform;
+  (:func:`landsight.studies.products.mapfiles.write_truth_geotiff`), with the DEM's CRS and
+  transform;
 * ``truth.png``: a preview (white safe, black unsafe, dim red UNKNOWN).
 
 The last line of stdout is one JSON summary with ``safe_fraction`` (of the known cells).
@@ -43,7 +44,7 @@ from landsight.studies.cli.sections import (
     load_terrain,
     terrain_section,
 )
-from landsight.studies.config import TerrainConfig
+from landsight.studies.config.study import TerrainConfig
 
 
 def register(subparsers) -> None:
@@ -74,7 +75,7 @@ def _terrain(args):
 def run(args) -> int:
     from landsight.core.exr import write_exr
     from landsight.hazard.truth import TRUTH_LAYERS, ground_truth
-    from landsight.studies.mapfiles import write_hazard_png, write_truth_geotiff
+    from landsight.studies.products.mapfiles import write_hazard_png, write_truth_geotiff
 
     lander = lander_from_args(args)
     out = Path(args.out)

@@ -2,7 +2,7 @@
 
 Issue 17, point 5, for ``render`` and ``scan``: a DEM of more than 4096^2 posts (or any
 with ``--dem-read window``) is read as a study sample reads it
-(:mod:`landsight.studies.windowing`): the window around the sensors' footprints plus a
+(:mod:`landsight.studies.experiment.windowing`): the window around the sensors' footprints plus a
 margin, with the whole DEM at low resolution as a skirt for the far field. Where a view
 runs past the DEM itself there is nothing to show, and :func:`crop_warnings` says how
 much of its footprint falls off.

@@ -7,25 +7,13 @@ camera, lidar and radar, user sensors from plugins, and the one writer of their 
 ...     write_products(products, sensor.file_names(), folder)
 """
 
-from landsight.studies.sensors.base import Sensor, SensorProducts, StudySettings
-from landsight.studies.sensors.beam import (
-    BeamSensor,
-    LidarSensor,
-    RadarSensor,
-    elevation_cell_m,
-)
-from landsight.studies.sensors.camera import CameraSensor
-from landsight.studies.sensors.registry import (
-    build_sensors,
-    certainty_rules_for,
-    configured_sensors,
-    sensor_class,
-    sensor_classes,
-)
-from landsight.studies.sensors.writer import write_product, write_products
+from landsight.core.lazy import attach
 
-__all__ = ["BeamSensor", "CameraSensor", "LidarSensor", "RadarSensor", "Sensor",
-           "SensorProducts", "StudySettings", "build_sensors", "certainty_rules_for",
-           "configured_sensors",
-           "elevation_cell_m",
-           "sensor_class", "sensor_classes", "write_product", "write_products"]
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "Sensor": "base", "SensorProducts": "base", "StudySettings": "base",
+    "BeamSensor": "beam", "LidarSensor": "beam", "RadarSensor": "beam",
+    "elevation_cell_m": "beam", "CameraSensor": "camera",
+    "build_sensors": "registry", "certainty_rules_for": "registry",
+    "configured_sensors": "registry", "sensor_class": "registry",
+    "sensor_classes": "registry", "write_product": "writer", "write_products": "writer",
+})

@@ -6,7 +6,7 @@ turns what it measured into its T-hazard map (:meth:`Sensor.hazard_map`; Howard 
 2004, section II-B/C). What it returns is a :class:`SensorProducts`: the products the
 sensor declares in :attr:`Sensor.products` (file name -> what it holds), the hazard map,
 and the :class:`~landsight.fusion.sensors.SensorMapInput` that places and weights the map
-in the fusion (section II-D). The pipeline (:mod:`landsight.studies.step`) loops over
+in the fusion (section II-D). The pipeline (:mod:`landsight.studies.experiment.step`) loops over
 sensors with no sensor names in it; :func:`landsight.studies.sensors.writer.write_products`
 writes every file of every sensor.
 
@@ -36,11 +36,12 @@ if TYPE_CHECKING:  # the renderers and the hazard stack load on first use, not o
     from landsight.hazard.truth import TruthMaps
     from landsight.renderers.scene import TerrainScene
     from landsight.scenes.terrain import Terrain
-    from landsight.studies.config import StudyConfig
+    from landsight.studies.config.study import StudyConfig
 
 
 class World(Protocol):
-    """What a sensor sees of a sample's world (:class:`landsight.studies.world.World`)."""
+    """What a sensor sees of a sample's world
+    (:class:`landsight.studies.experiment.world.World`)."""
 
     terrain: Terrain
     scene: TerrainScene
@@ -166,7 +167,7 @@ class Sensor(ABC):
         if isinstance(section, dict):
             from pydantic import ValidationError
 
-            from landsight.studies.validation import format_validation_error
+            from landsight.studies.config.validation import format_validation_error
 
             try:
                 section = cls.config_model.model_validate(section)
@@ -183,7 +184,8 @@ class Sensor(ABC):
     @abstractmethod
     def view(self, pose: Pose) -> tuple[Pose, float, float]:
         """``(sensor pose, fov_x_deg, fov_y_deg)`` from the spacecraft ``pose``: what the
-        sensor sees, for the DEM window a study reads (:mod:`landsight.studies.windowing`)."""
+        sensor sees, for the DEM window a study reads
+        (:mod:`landsight.studies.experiment.windowing`)."""
 
     @abstractmethod
     def hazard_map(self, measured: Any, lander: LanderSpec) -> HazardMap:

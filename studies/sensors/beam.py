@@ -17,8 +17,8 @@ import numpy as np
 from landsight.core.errors import InputError
 from landsight.scenes.grid import GeoGrid
 from landsight.scenes.pose import Pose
-from landsight.studies import build
-from landsight.studies.config_sensors import LidarConfig, RadarConfig
+from landsight.studies.config import build
+from landsight.studies.config.sensors import LidarConfig, RadarConfig
 from landsight.studies.sensors.base import Sensor, SensorProducts
 from landsight.studies.sensors.footprint import check_sees_terrain
 

@@ -14,8 +14,8 @@ import numpy as np
 
 from landsight.core.errors import InputError
 from landsight.scenes.pose import Pose
-from landsight.studies import build
-from landsight.studies.config_sensors import CameraConfig
+from landsight.studies.config import build
+from landsight.studies.config.sensors import CameraConfig
 from landsight.studies.sensors.base import Sensor, SensorProducts
 from landsight.studies.sensors.footprint import check_sees_terrain
 
@@ -67,7 +67,7 @@ class CameraSensor(Sensor):
                              noise=build.noise(cc), optics=build.optics(cc, seed),
                              exposure=build.exposure(cc))
         # truth_safe / truth_hazard in image space, for models learnt from the frames
-        from landsight.studies.frame_truth import frame_with_truth
+        from landsight.studies.sensors.frame_truth import frame_with_truth
 
         frame = frame_with_truth(frame, world.truth)
         hz = self.hazard_map(frame, world.lander)

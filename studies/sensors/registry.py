@@ -1,5 +1,5 @@
 """The sensors a study may name, as classes: the built-ins and the installed plugins
-(:mod:`landsight.studies.sensor_plugins`, entry-point group ``landsight.sensors``), and
+(:mod:`landsight.studies.config.sensor_plugins`, entry-point group ``landsight.sensors``), and
 the sensors of a study's suite built from their config sections.
 """
 
@@ -8,13 +8,13 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from landsight.core.errors import InputError
-from landsight.studies.sensor_plugins import ENTRY_POINT_GROUP, plugin_sensor_classes
+from landsight.studies.config.sensor_plugins import ENTRY_POINT_GROUP, plugin_sensor_classes
 from landsight.studies.sensors.base import Sensor, StudySettings, certainty_rules_of
 from landsight.studies.sensors.beam import LidarSensor, RadarSensor
 from landsight.studies.sensors.camera import CameraSensor
 
 if TYPE_CHECKING:
-    from landsight.studies.config import StudyConfig
+    from landsight.studies.config.study import StudyConfig
 
 #: The built-in sensors, in the order of their config sections.
 BUILT_IN = {"camera": CameraSensor, "lidar": LidarSensor, "radar": RadarSensor}

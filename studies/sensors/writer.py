@@ -7,8 +7,8 @@ product                suffix      written by
 camera frame           ``.exr``    :func:`landsight.renderers.frame.write_frame`
 camera frame           ``.png``    :func:`landsight.renderers.frame.write_preview_png`
 range scan             ``.exr``    :func:`landsight.renderers.scan.write_scan`
-elevation map          ``.tif``    :func:`landsight.studies.mapfiles.write_elevation_map`
-T-hazard map           ``.exr``    :func:`landsight.studies.mapfiles.write_hazard_map`
+elevation map          ``.tif``    :func:`landsight.studies.products.mapfiles.write_elevation_map`
+T-hazard map           ``.exr``    :func:`landsight.studies.products.mapfiles.write_hazard_map`
 =====================  ==========  ==================================================
 """
 
@@ -52,11 +52,11 @@ def write_product(path: Path, product, compression: str = "none",
 
         return write_scan(path, product, compression=compression)
     if isinstance(product, ElevationMap) and suffix == ".tif":
-        from landsight.studies.mapfiles import write_elevation_map
+        from landsight.studies.products.mapfiles import write_elevation_map
 
         return write_elevation_map(path, product, crs=crs)
     if isinstance(product, HazardMap) and suffix == ".exr":
-        from landsight.studies.mapfiles import write_hazard_map
+        from landsight.studies.products.mapfiles import write_hazard_map
 
         return write_hazard_map(path, product, compression=compression)
     raise InputError(path.name, f"no writer for a {type(product).__name__} as "

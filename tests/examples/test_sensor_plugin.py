@@ -49,7 +49,7 @@ def plugin_installed(tmp_path_factory):
     shutil.copytree(PLUGIN, src, ignore=shutil.ignore_patterns("build", "*.egg-info"))
     proc = _pip("install", "-q", "--no-deps", "--no-build-isolation", str(src))
     assert proc.returncode == 0, proc.stderr[-2000:]
-    from landsight.studies.sensor_plugins import plugin_sensor_classes
+    from landsight.studies.config.sensor_plugins import plugin_sensor_classes
 
     plugin_sensor_classes.cache_clear()  # this process looks for plugins again
     try:
@@ -65,9 +65,9 @@ def _landsight(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_the_plugin_sensor_runs_in_a_study_and_in_fuse(plugin_installed, variant, tmp_path):
-    from landsight.studies.mapfiles import read_fused_map
-    from landsight.studies.provenance import input_file_digests
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.provenance import input_file_digests
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.products.mapfiles import read_fused_map
 
     (tmp_path / "study.toml").write_text(STUDY)
     # the plugin's rule file is part of the study's identity (a changed file never resumes)
@@ -103,8 +103,8 @@ def test_the_plugin_sensor_runs_in_a_study_and_in_fuse(plugin_installed, variant
     assert np.array_equal(again.hazard.value, own.hazard.value, equal_nan=True)
     assert np.array_equal(again.certainty, own.certainty, equal_nan=True)
     # the report's provenance lists the plugin's rule files beside the built-ins'
-    from landsight.studies.report_html import scoring_rows
-    from landsight.studies.results import load_results
+    from landsight.studies.report.html import scoring_rows
+    from landsight.studies.report.results import load_results
 
     rows = dict(scoring_rows(load_results(tmp_path / "out")))
     assert "lidar_lr: table1 (" in rows["terrain rule bases (calibrated files)"]

@@ -11,7 +11,7 @@ from landsight.core.exr import read_exr
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
-from landsight.studies.mapfiles import read_fused_map, write_hazard_map
+from landsight.studies.products.mapfiles import read_fused_map, write_hazard_map
 
 # Altitude 100 m is fully NEAR: beta camera 1 (HIGH), lidar 0.5 (MEDIUM), radar 0.1 (LOW).
 B_C, B_L, B_R = 1.0, 0.5, 0.1

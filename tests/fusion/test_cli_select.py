@@ -11,7 +11,7 @@ from landsight.fusion.fuse import fuse_maps
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
-from landsight.studies.mapfiles import write_fused_map, write_hazard_map
+from landsight.studies.products.mapfiles import write_fused_map, write_hazard_map
 
 
 def _last_json(capsys):

@@ -206,8 +206,8 @@ def test_study_sample_on_craters_camera_certainty_varies_in_the_frame(tmp_path, 
                                                                       tiny_study):
     """The issue's acceptance test: a full sample, sun-aware rules, craters, a low sun."""
     from landsight.core.exr import read_exr
-    from landsight.studies.config import parse_study
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.config.study import parse_study
+    from landsight.studies.experiment.runner import run_study_inline
 
     doc = tomllib.loads(tiny_study(name="sun-slopes", sweep=""))
     doc["terrain"]["kind"] = "craters"

@@ -18,7 +18,7 @@ from landsight.hazard.classes import CLASS_EDGES, crossovers
 from landsight.hazard.landing import decision_from_document
 from landsight.hazard.rulebases import rule_base_file
 from landsight.hazard.scale import HAZARD_SETS
-from landsight.studies.calibrate_decision import ATOM_CLEARANCE
+from landsight.studies.calibration.decision import ATOM_CLEARANCE
 
 #: (peak, half-base area) of UNSAFE, VERY-RISKY, RISKY, SAFE on 0..255 (paper Fig. 2).
 SETS = ((0.0, 42.5), (85.0, 85.0), (170.0, 85.0), (255.0, 42.5))

@@ -14,7 +14,7 @@ from landsight.core.exr import read_exr
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
 from landsight.studies.cli import main
-from landsight.studies.figures.colour_bar import BAR_HEIGHT_PX, MIN_WIDTH_PX, enlargement
+from landsight.studies.products.colour_bar import BAR_HEIGHT_PX, MIN_WIDTH_PX, enlargement
 
 SAFE_ONLY = 680.0 / 3.0
 UNSAFE_ONLY = 85.0 / 3.0

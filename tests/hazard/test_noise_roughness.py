@@ -81,7 +81,7 @@ def test_the_lidar_map_uses_its_rule_files_allowance(tmp_path):
     from landsight.hazard.rulebases import rule_base_path
     from landsight.hazard.thazard import active_sensor_hazard
     from landsight.scenes.grid import GeoGrid
-    from landsight.studies.rulebase_toml import rule_base_toml
+    from landsight.studies.calibration.rulebase_toml import rule_base_toml
 
     rng = np.random.default_rng(5)
     n, s = 40, 0.5

@@ -77,7 +77,7 @@ def test_study_fused_grid_memory(tmp_path, capsys, small_machine):
 def hazard_map(tmp_path):
     from landsight.hazard.maps import HazardMap
     from landsight.scenes.grid import GeoGrid
-    from landsight.studies.mapfiles import write_hazard_map
+    from landsight.studies.products.mapfiles import write_hazard_map
 
     grid = GeoGrid(0.0, 8.0, 1.0, 8, 8)
     (tmp_path / "maps").mkdir()

@@ -14,7 +14,7 @@ def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
     from landsight.core.exr import read_exr
     from landsight.renderers.scan import CHANNELS, read_scan
     from landsight.scenes.procedural import generate
-    from landsight.studies.mapfiles import read_elevation_map
+    from landsight.studies.products.mapfiles import read_elevation_map
 
     out = tmp_path / "run"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "30", "--beams",
@@ -29,7 +29,7 @@ def test_lidar_scan_writes_exr_and_geotiff(variant, tmp_path, capsys):
     scan = read_scan(out / "lidar.exr")
     # the sensor's stream of a one-sample study of seed 3 (common random numbers)
     from landsight.core.rng import derived_seed
-    from landsight.studies.pipeline import sample_seed
+    from landsight.studies.experiment.pipeline import sample_seed
 
     assert scan.seed == derived_seed(sample_seed(3, {}), "sensor", "lidar")
     assert scan.valid.all() and scan.model["subrays"] == 4
@@ -95,7 +95,7 @@ def test_missing_dem_exits_2(tmp_path, capsys):
 
 def test_altitude_outside_range_window_gives_unknown_map(variant, tmp_path, capsys):
     from landsight.renderers.scan import read_scan
-    from landsight.studies.mapfiles import read_elevation_map
+    from landsight.studies.products.mapfiles import read_elevation_map
 
     out = tmp_path / "high"
     rc = main(["scan", "lidar", "--terrain", "flat", *SMALL, "--altitude", "2000",

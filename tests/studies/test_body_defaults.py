@@ -1,4 +1,4 @@
-"""Body-aware defaults (landsight.studies.body_defaults): the sun's distance and irradiance
+"""Body-aware defaults (landsight.studies.config.body_defaults): the sun's distance and irradiance
 and the surface's reflectance left to the body, in a study and on the command line.
 
 References: the irradiance is checked against ``TSI / d^2`` and the published means; a
@@ -20,12 +20,12 @@ from landsight.core.errors import InputError
 from landsight.renderers.regolith import MOON_HAPKE
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.body_defaults import resolve_study
 from landsight.studies.cli import main
-from landsight.studies.config import parse_study
-from landsight.studies.study_file import load_study
-from landsight.studies.sweep import expand_sweep
-from landsight.studies.world import WorldConfig
+from landsight.studies.config.body_defaults import resolve_study
+from landsight.studies.config.study import parse_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.sweep import expand_sweep
+from landsight.studies.experiment.world import WorldConfig
 
 MOON_CRS = "+proj=eqc +R=1737400 +units=m"
 
@@ -221,7 +221,7 @@ fov_deg = 30.0
 
 def test_a_study_on_shoemaker_records_body_moon(real_data, variant, tmp_path):
     from landsight.renderers.frame import read_frame
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.experiment.runner import run_study_inline
 
     dem = real_data / "moon_shoemaker_5m" / "dem.tif"
     (tmp_path / "s.toml").write_text(SHOEMAKER_STUDY.format(dem=dem))

@@ -9,7 +9,8 @@ import pytest
 
 from landsight.hazard.lander import LanderSpec
 from landsight.hazard.rulebases import load_rule_base, rule_base_path
-from landsight.studies.calibrate import (
+from landsight.studies.calibration.cases import Case, calibration_suite, held_out_suite
+from landsight.studies.calibration.lidar import (
     calibrate_ground,
     predict_t,
     run_calibration,
@@ -17,8 +18,7 @@ from landsight.studies.calibrate import (
     table1_document,
     table_cells,
 )
-from landsight.studies.calibrate_cases import Case, calibration_suite, held_out_suite
-from landsight.studies.calibrate_repro import reproduction_differences
+from landsight.studies.calibration.repro import reproduction_differences
 from landsight.studies.cli import main
 
 
@@ -83,7 +83,7 @@ def test_quick_calibration_is_deterministic_and_loads(variant):
     assert doc["decision"]["landing_threshold"] == fit.decision.landing_threshold
     # the file states the noise allowance it was fitted with, so the pipeline uses it
     from landsight.hazard.noise_roughness import stated_k_sigma
-    from landsight.studies.calibrate import NOISE_K_SIGMAS
+    from landsight.studies.calibration.lidar import NOISE_K_SIGMAS
 
     assert fit.noise_k_sigma in NOISE_K_SIGMAS
     assert stated_k_sigma(doc) == fit.noise_k_sigma
@@ -112,7 +112,7 @@ def test_bad_output_path_exits_2(tmp_path, capsys):
 def test_an_unwritable_out_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
     import os
 
-    import landsight.studies.calibrate as cal
+    import landsight.studies.calibration.lidar as cal
 
     real = os.access
     monkeypatch.setattr(os, "access", lambda p, mode: False if str(p) == str(tmp_path)
@@ -152,7 +152,7 @@ def test_fused_calibration_reproduces_the_shipped_decisions(variant, real_data, 
 
 
 def test_camera_quick_calibration_is_deterministic(variant):
-    from landsight.studies.calibrate_camera import run_camera_calibration
+    from landsight.studies.calibration.camera import run_camera_calibration
 
     a = run_camera_calibration(quick=True)[0]
     assert a == run_camera_calibration(quick=True)[0] and "QUICK SUITE" in a

@@ -8,13 +8,13 @@ import re
 import pytest
 
 from landsight.hazard.rulebases import rule_base_path
-from landsight.studies.calibrate_repro import (
+from landsight.studies.calibration.repro import (
     SCORE_LINE_PREFIX,
     SCORE_TOLERANCE,
     header_lines,
     reproduction_differences,
 )
-from landsight.studies.rulebase_toml import wrap_header
+from landsight.studies.calibration.rulebase_toml import wrap_header
 
 SHIPPED = ("table1", "camera")
 

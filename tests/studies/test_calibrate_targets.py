@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from landsight.studies.calibrate_validate import (
+from landsight.studies.calibration.validate import (
     GroupScores,
     Validation,
     group_targets,

@@ -28,7 +28,7 @@ def test_elevation_cell_is_the_beam_spacing_or_the_terrain_cell():
 
 
 def test_scan_default_cell_follows_the_beams(variant, tmp_path, capsys):
-    from landsight.studies.mapfiles import read_elevation_map
+    from landsight.studies.products.mapfiles import read_elevation_map
 
     argv = ["scan", "lidar", "--terrain", "flat", "--terrain-size", "320",
             "--terrain-cell-size", "0.5", "--altitude", "150", "--beams", "96",
@@ -64,8 +64,8 @@ def test_hazard_warns_when_the_window_outgrows_the_footprint(tmp_path, capsys, c
 
 
 def test_report_of_a_relative_study_path_has_its_3d_view(tmp_path, monkeypatch, tiny_study):
-    from landsight.studies.runner import run_study_inline
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study_inline
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "tiny.toml").write_text(tiny_study(name="tiny-relative"))

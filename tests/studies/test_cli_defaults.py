@@ -19,7 +19,7 @@ import pytest
 
 from landsight.studies.cli import build_parser, main
 from landsight.studies.cli.fields import model_default_text
-from landsight.studies.config import (
+from landsight.studies.config.study import (
     CameraConfig,
     LidarConfig,
     RadarConfig,
@@ -27,7 +27,7 @@ from landsight.studies.config import (
     SunConfig,
     TerrainConfig,
 )
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.validation import allowed_interval
 
 CLI = Path(__file__).resolve().parents[2] / "studies" / "cli"
 
@@ -47,12 +47,11 @@ COMMAND_OWN = {
     ("scan radar", "--terrain-seed"): "--seed's value (itself the model's 0)",
 }
 #: Options passed to a model but not declared through it (tracked elsewhere): the surface
-#: options moving to ``[surface]``, the lander's (their ranges are the LanderSpec's, not
-#: the section's), the worker threads (``SUPPRESS``ed after a command) and ``--exposure``'s
+#: options moving to ``[surface]``, the lander's preset (a name or a file), the worker
+#: threads (``SUPPRESS``ed after a command) and ``--exposure``'s
 #: mode (the same option as its time, declared by ``exposure_s``).
 NOT_DECLARED = {"--albedo", "--reflectance", "--reflectance-param", "--regolith-preset",
-                "--lander", "--plate-diameter", "--pads", "--pad-diameter", "--clearance",
-                "--tilt-limit", "--yaws", "--yaw", "--threads", "--workers", "--exposure"}
+                "--lander", "--threads", "--workers", "--exposure"}
 
 
 def _commands(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()):

@@ -9,20 +9,20 @@ import pytest
 
 from landsight.studies.cli import build_parser, main
 from landsight.studies.cli.fields import field_help, field_kwargs
-from landsight.studies.config import (
+from landsight.studies.config.options import (
+    HazardOptions,
+    ReportOptions,
+    SelectOptions,
+    ThreadsOptions,
+)
+from landsight.studies.config.study import (
     SiteConfig,
     SpacecraftConfig,
     StudyConfig,
     SunConfig,
     TerrainConfig,
 )
-from landsight.studies.config_options import (
-    HazardOptions,
-    ReportOptions,
-    SelectOptions,
-    ThreadsOptions,
-)
-from landsight.studies.validation import allowed_interval
+from landsight.studies.config.validation import allowed_interval
 
 #: (command, option, model, field) of options whose range once was written in the CLI.
 FROM_MODELS = [

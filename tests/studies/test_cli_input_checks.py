@@ -9,9 +9,9 @@ import pytest
 from landsight.hazard.maps import HazardMap
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.body_defaults import body_for
 from landsight.studies.cli import main
-from landsight.studies.mapfiles import write_hazard_map
+from landsight.studies.config.body_defaults import body_for
+from landsight.studies.products.mapfiles import write_hazard_map
 
 MOON_CRS = "+proj=stere +lat_0=-90 +lat_ts=-90 +lon_0=0 +R=1737400 +units=m +no_defs"
 UTM_CRS = "EPSG:32633"

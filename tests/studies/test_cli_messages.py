@@ -158,7 +158,7 @@ def test_run_refuses_an_unreadable_dem_at_load(tmp_path, tiny_study, capsys, mak
 def test_unreachable_scheduler_leaves_out_as_it_was(tmp_path, tiny_study, capsys,
                                                     monkeypatch):
     from landsight.core.errors import InputError
-    from landsight.studies import runner
+    from landsight.studies.experiment import runner
 
     def unreachable(scheduler, workers, n_tasks):
         if scheduler:

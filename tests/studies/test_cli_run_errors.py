@@ -36,7 +36,7 @@ def test_select_infinite_target(tmp_path, capsys):
 
     from landsight.hazard.maps import HazardMap
     from landsight.scenes.grid import GeoGrid
-    from landsight.studies.mapfiles import write_hazard_map
+    from landsight.studies.products.mapfiles import write_hazard_map
 
     path = write_hazard_map(tmp_path / "h.exr", HazardMap(
         np.full((4, 4), 255.0), np.zeros((4, 4), bool), GeoGrid(0.0, 4.0, 1.0, 4, 4)))

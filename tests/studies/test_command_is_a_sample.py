@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from landsight.studies.cli import main
-from landsight.studies.runner import run_study_inline
-from landsight.studies.study_file import load_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.runner import run_study_inline
 
 #: One small world for every case: 64 x 64 cells of 0.5 m, seeds not the defaults.
 TERRAIN_TOML = """

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from landsight.core.exr import read_exr
-from landsight.studies.config import parse_study
-from landsight.studies.pipeline import sample_seed
-from landsight.studies.runner import run_study_inline
-from landsight.studies.sweep import expand_sweep
+from landsight.studies.config.study import parse_study
+from landsight.studies.experiment.pipeline import sample_seed
+from landsight.studies.experiment.runner import run_study_inline
+from landsight.studies.experiment.sweep import expand_sweep
 
 
 def _doc(tiny_study, sweep: str):
@@ -56,7 +56,7 @@ def test_the_same_lidar_frame_in_every_suite_of_a_replicate(tmp_path, variant, t
     path = tmp_path / "crn.toml"
     path.write_text(tiny_study(name="crn", sweep='"suite" = [["camera", "lidar", "radar"], '
                                                  '["lidar", "radar"]]\nreplicates = 2'))
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
 
     study = load_study(path)
     summary = run_study_inline(study, tmp_path / "out", threads=2)

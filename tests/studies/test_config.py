@@ -5,9 +5,9 @@ import itertools
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.studies.config import parse_study
-from landsight.studies.study_file import load_study
-from landsight.studies.sweep import expand_sweep
+from landsight.studies.config.study import parse_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.sweep import expand_sweep
 
 
 def test_sweep_is_cartesian_product_in_key_order():
@@ -121,7 +121,7 @@ def test_lander_file_relative_to_the_study(tmp_path):
 def test_hash_follows_the_rule_files(tmp_path):
     """A changed rule file is a different study: it never resumes into the old results."""
     from landsight.hazard.rulebases import rule_base_path
-    from landsight.studies.provenance import input_file_digests
+    from landsight.studies.config.provenance import input_file_digests
 
     mine = tmp_path / "mine.toml"
     mine.write_text(rule_base_path("table1").read_text())
@@ -169,7 +169,7 @@ def test_huge_sweeps_are_refused_at_once():
 def test_large_sweeps_are_lazy_and_still_checked():
     import itertools
 
-    from landsight.studies.sweep import EAGER_VALIDATION_SAMPLES
+    from landsight.studies.experiment.sweep import EAGER_VALIDATION_SAMPLES
 
     elev = [float(e) for e in range(1, 61)]
     alts = [100.0 + i for i in range(60)]
@@ -217,3 +217,11 @@ def test_lidar_return_mode_is_refused_naming_range_mode():
                                   "sensors.lidar.range_mode")
     with pytest.raises(InputError, match="sensors.lidar.range_mode"):
         parse_study({"sensors": {"lidar": {"range_mode": "median"}}})
+
+
+@pytest.mark.parametrize(("key", "new"), [("sensors.lidar.return_mode",
+                                           "sensors.lidar.range_mode"),
+                                          ("sensors.camera.albedo", "surface.albedo")])
+def test_a_sweep_over_a_renamed_key_names_the_new_one(key, new):
+    with pytest.raises(InputError, match=f"^sweep.{key}: is no longer a key: use {new}$"):
+        list(expand_sweep(parse_study({"sweep": {key: ["a", "b"]}})))

@@ -32,8 +32,8 @@ fov_deg = 40.0
 def study(variant, tmp_path_factory):
     """One camera-only sample over a projected DEM (offset scene frame) with a nodata hole."""
     from landsight.scenes.dem import save_geotiff
-    from landsight.studies.runner import run_study_inline
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study_inline
 
     root = tmp_path_factory.mktemp("ml")
     n = 96
@@ -86,7 +86,7 @@ def _truth_at_hit_points(frame, truth, offset):
 def test_camera_frame_truth_channels_match_the_truth_map(study):
     from landsight.hazard.truth import ground_truth
     from landsight.renderers.frame import read_frame
-    from landsight.studies import build
+    from landsight.studies.config import build
 
     root, config, sdir = study
     frame = read_frame(sdir / "camera.exr")

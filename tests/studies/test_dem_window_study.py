@@ -10,7 +10,7 @@ import numpy as np
 
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.study_file import load_study
+from landsight.studies.config.study_file import load_study
 
 CENTRE = (612_345.0, 4_012_345.0)
 N = 720  # posts of 0.5 m: 360 m across
@@ -53,10 +53,10 @@ def _study(tmp_path):
 def test_a_sample_reads_the_window_its_sensors_see(tmp_path, variant):
     from landsight.scenes.dem_window import large_dem
     from landsight.scenes.footprint import ground_footprint
-    from landsight.studies.pipeline import in_world_coordinates
-    from landsight.studies.sweep import expand_sweep
-    from landsight.studies.windowing import study_views, study_window
-    from landsight.studies.world import WorldMemo
+    from landsight.studies.experiment.pipeline import in_world_coordinates
+    from landsight.studies.experiment.sweep import expand_sweep
+    from landsight.studies.experiment.windowing import study_views, study_window
+    from landsight.studies.experiment.world import WorldMemo
 
     study = _study(tmp_path)
     samples = list(expand_sweep(study))
@@ -94,7 +94,7 @@ def test_a_sample_reads_the_window_its_sensors_see(tmp_path, variant):
 def test_a_windowed_study_runs_and_selects_a_site_near_the_target(tmp_path, variant):
     import json
 
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.experiment.runner import run_study_inline
 
     summary = run_study_inline(_study(tmp_path), tmp_path / "out", threads=2)
     assert summary.done == 2, summary.failures

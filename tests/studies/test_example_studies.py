@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from landsight.studies.study_file import load_study
-from landsight.studies.sweep import expand_sweep
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.sweep import expand_sweep
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -10,8 +10,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from landsight.studies.config import parse_study
-from landsight.studies.runner import run_study_inline
+from landsight.studies.config.study import parse_study
+from landsight.studies.experiment.runner import run_study_inline
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def _nearest_best_level(land, b, grid, tx, ty, step=0.05):
 def test_every_map_carries_its_landable_decision(sample):
     from landsight.core.exr import read_exr
     from landsight.hazard.landing import map_decision
-    from landsight.studies.mapfiles import read_hazard_map
+    from landsight.studies.products.mapfiles import read_hazard_map
 
     _, sdir = sample
     for name in ("camera_hazard.exr", "lidar_hazard.exr", "radar_hazard.exr"):
@@ -61,7 +61,7 @@ def test_landable_tif_and_select_qualify_the_same_cells(sample):
     import rasterio
 
     from landsight.fusion.site import select_site
-    from landsight.studies.mapfiles import read_fused_map
+    from landsight.studies.products.mapfiles import read_fused_map
 
     study, sdir = sample
     fm = read_fused_map(sdir / "fused.exr")

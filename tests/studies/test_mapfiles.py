@@ -11,8 +11,8 @@ from landsight.fusion.fuse import fuse_maps
 from landsight.hazard.elevation_map import ElevationMap
 from landsight.hazard.maps import UNKNOWN_BGR, HazardMap
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.figures.colour_bar import BAR_HEIGHT_PX, enlargement
-from landsight.studies.mapfiles import (
+from landsight.studies.products.colour_bar import BAR_HEIGHT_PX, enlargement
+from landsight.studies.products.mapfiles import (
     read_elevation_map,
     read_fused_map,
     read_hazard_map,

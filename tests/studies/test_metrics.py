@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.metrics import (
+from landsight.studies.experiment.metrics import (
     cell_metrics,
     confusion_matrix,
     footprint_truly_safe,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.studies.paired import (
+from landsight.studies.report.paired import (
     cluster_bootstrap,
     mcnemar_exact_p,
     newcombe_paired_interval,
@@ -39,7 +39,7 @@ def test_newcombe_interval_is_the_published_one():
 
 
 def test_newcombe_symmetry_and_limits():
-    from landsight.studies.metrics import wilson_interval
+    from landsight.studies.experiment.metrics import wilson_interval
 
     # no discordant pair: an interval of the Wilson half-width on either side, not zero
     d = newcombe_paired_interval(100, 0, 0, 0)

@@ -8,10 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from landsight.studies.config import DescentConfig, parse_study
-from landsight.studies.runner import run_study_inline
-from landsight.studies.study_file import load_study
-from landsight.studies.sweep import expand_sweep
+from landsight.studies.config.study import DescentConfig, parse_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.runner import run_study_inline
+from landsight.studies.experiment.sweep import expand_sweep
 
 CONFIGS = sorted((Path(__file__).resolve().parents[2] / "studies" / "configs").glob("*.toml"))
 
@@ -29,7 +29,7 @@ def test_descent_altitudes_closed_form():
 
 
 def test_steer_closed_form():
-    from landsight.studies.descent import steer
+    from landsight.studies.experiment.descent import steer
 
     # 3-4-5 triangle: 2 m along the way to (3, 4) is (1.2, 1.6); within reach: the target
     assert steer((0.0, 0.0), (3.0, 4.0), 2.0) == pytest.approx((1.2, 1.6))
@@ -75,8 +75,8 @@ def test_example_configs_validate(path):
 
 def test_truth_labels_on_the_fused_grid(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
-    from landsight.studies.build import terrain as make_terrain
-    from landsight.studies.mapfiles import read_hazard_map
+    from landsight.studies.config.build import terrain as make_terrain
+    from landsight.studies.products.mapfiles import read_hazard_map
 
     doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}
@@ -110,7 +110,7 @@ RATE_TOLERANCE = 1e-3
 
 def _rates(fm, truth_safe, truth_known, landable) -> dict:
     """The fused map's scores (landable decision and class calls) against the truth."""
-    from landsight.studies.metrics import call_counts, cell_metrics, decision_metrics
+    from landsight.studies.experiment.metrics import call_counts, cell_metrics, decision_metrics
 
     m = cell_metrics(fm.hazard.value, fm.unknown, truth_safe, None, truth_known)
     out = {k: m[k] for k in ("missed_hazard_rate", "false_alarm_rate")}
@@ -134,7 +134,7 @@ def _same_site_under_perturbation(study, sdir):
     from landsight.core.exr import read_exr
     from landsight.fusion.site import select_site
     from landsight.hazard.maps import HazardMap
-    from landsight.studies.mapfiles import read_fused_map
+    from landsight.studies.products.mapfiles import read_fused_map
 
     rec = json.loads((sdir / "record.json").read_text())["metrics"]["site"]
     fm = read_fused_map(sdir / "fused.exr")
@@ -170,7 +170,7 @@ def _same_site_under_perturbation(study, sdir):
 def test_study_truth_model_and_lander_preset(tmp_path, variant, tiny_descent):
     from landsight.core.exr import read_exr
     from landsight.hazard.truth import ground_truth
-    from landsight.studies.build import terrain as make_terrain
+    from landsight.studies.config.build import terrain as make_terrain
 
     doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["lidar"], truth="plane-fit",
@@ -197,10 +197,10 @@ def test_world_reuse_is_bit_identical_to_a_fresh_build(tmp_path, variant, tiny_d
 
     from landsight.core.exr import read_exr
     from landsight.renderers.backend import set_thread_count
-    from landsight.studies.pipeline import sample_seed
-    from landsight.studies.step import run_step
-    from landsight.studies.sweep import Sample
-    from landsight.studies.world import WorldConfig, WorldMemo
+    from landsight.studies.experiment.pipeline import sample_seed
+    from landsight.studies.experiment.step import run_step
+    from landsight.studies.experiment.sweep import Sample
+    from landsight.studies.experiment.world import WorldConfig, WorldMemo
 
     doc = _one_frame(tiny_descent())
     doc["spacecraft"] = {"altitude_m": 120.0}
@@ -249,9 +249,9 @@ def test_disc_sun_moved_or_built_renders_the_same_pixels(tmp_path, variant, tiny
 
     from landsight.core.exr import read_exr
     from landsight.renderers.backend import thread_count
-    from landsight.studies.pipeline import sample_seed
-    from landsight.studies.step import run_step
-    from landsight.studies.world import WorldMemo
+    from landsight.studies.experiment.pipeline import sample_seed
+    from landsight.studies.experiment.step import run_step
+    from landsight.studies.experiment.world import WorldMemo
 
     doc = _one_frame(tiny_descent())
     doc.update(spacecraft={"altitude_m": 120.0}, suite=["camera"], sun={"disc": True},

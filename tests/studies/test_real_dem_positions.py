@@ -9,8 +9,8 @@ import numpy as np
 
 from landsight.scenes.dem import save_geotiff
 from landsight.scenes.grid import GeoGrid
-from landsight.studies.runner import run_study_inline
-from landsight.studies.study_file import load_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.runner import run_study_inline
 
 #: A UTM-like centre, 4000 km from the world origin (Gale's coordinates are farther).
 CENTRE = (612_345.0, 4_012_345.0)
@@ -97,8 +97,8 @@ def test_world_coordinates_on_the_terrain_run(tmp_path, variant):
 def test_figures_draw_the_target_where_it_was(tmp_path, variant):
     """The record says what the config's positions are measured from, so the report's
     markers (and the 3-D view) put the target at the terrain's centre, not at world 0."""
-    from landsight.studies.figures.samples import _site_markers
-    from landsight.studies.results import target_world_m
+    from landsight.studies.report.figures.samples import _site_markers
+    from landsight.studies.report.results import target_world_m
 
     summary = _run(tmp_path, position="x_m = 3.0")
     assert summary.done == 1, summary.failures

@@ -15,7 +15,7 @@ import time
 import pandas as pd
 
 from landsight.studies.cli import main
-from landsight.studies.store import LOCK_FILE
+from landsight.studies.products.store import LOCK_FILE
 
 
 def _env() -> dict:

@@ -33,8 +33,8 @@ SWEEP = ('"suite" = [["camera", "lidar", "radar"], ["lidar", "radar"]]\n'
 
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory, tiny_study) -> Path:
-    from landsight.studies.runner import run_study_inline
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study_inline
 
     tmp = tmp_path_factory.mktemp("report")
     f = tmp / "tiny.toml"
@@ -213,8 +213,8 @@ class _Figures(HTMLParser):
 def test_no_axis_draws_more_than_four_series(report, study_dir, tmp_path):
     """Every drawn figure records the series of each of its axes; none has more than 4
     (the page carries the same numbers, which the browser test reads too)."""
-    from landsight.studies.report import report_figures
-    from landsight.studies.results import load_results
+    from landsight.studies.report.page import report_figures
+    from landsight.studies.report.results import load_results
 
     items = report_figures(load_results(study_dir), tmp_path, max_panels=1, view3d=False)
     drawn = [it for it in items if it.png is not None]
@@ -420,8 +420,8 @@ def test_page_in_headless_chromium(report, chromium, tmp_path):
 
 
 def test_report_without_gl_says_why_instead_of_crashing(study_dir, tmp_path, monkeypatch):
-    from landsight.studies import report as report_mod
-    from landsight.studies import view3d
+    from landsight.studies.report import page as report_mod
+    from landsight.studies.report import view3d
 
     d = tmp_path / "copy"
     shutil.copytree(study_dir, d, ignore=shutil.ignore_patterns("report", "report.html"))

@@ -28,9 +28,9 @@ def descent_dir(tmp_path_factory, tiny_descent) -> Path:
     """The tiny descent (tests/conftest.py) with three steps, swept over suite x target:
     only pooled parameters (a group and a replicate). 105, 80, 55 m: the radar (minimum
     range 100 m) sees the first step only."""
-    from landsight.studies.config import parse_study
-    from landsight.studies.report import build_report
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.config.study import parse_study
+    from landsight.studies.experiment.runner import run_study_inline
+    from landsight.studies.report.page import build_report
 
     doc = tiny_descent()
     doc["name"] = "tiny-descent-report"
@@ -155,8 +155,8 @@ def test_error_bars_per_suite_pool_the_final_maps(descent_dir):
 def _footprint_safe_brute_force(rec: dict, x_m: float, y_m: float) -> bool:
     """The contact truth of the terrain cell holding the site, found by a plain search."""
     from landsight.hazard.truth import ground_truth
-    from landsight.studies.build import terrain as make_terrain
-    from landsight.studies.config import LanderConfig, TerrainConfig
+    from landsight.studies.config.build import terrain as make_terrain
+    from landsight.studies.config.study import LanderConfig, TerrainConfig
 
     cfg = rec["config"]
     assert cfg["truth"] == "contact"
@@ -237,8 +237,8 @@ def test_map_panels_of_a_final_step(descent_dir):
 def test_zoom_onto_the_known_part_of_a_mostly_unknown_map():
     """A final-step fused grid spans every sensor's grid, known or not (an all-UNKNOWN
     radar map covers the terrain): the panels zoom onto the known cells and markers."""
-    from landsight.studies.figures.maps import Marker
-    from landsight.studies.figures.windows import zoom_view
+    from landsight.studies.report.figures.maps import Marker
+    from landsight.studies.report.figures.windows import zoom_view
 
     g = GeoGrid.centered(100, 100, 1.0)  # 100 m x 100 m, x and y in -50..50
     unknown = np.ones(g.shape, bool)

@@ -9,7 +9,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.container import ErrorbarContainer
 
 from landsight.core.errors import InputError
-from landsight.studies.figures import counts, curves, maps, style, tracks
+from landsight.studies.report.figures import counts, curves, maps, style, tracks
 
 
 def _png(fig, tmp_path, name="f.png") -> np.ndarray:
@@ -237,7 +237,7 @@ def test_track_panels_mark_final_site_by_truth(tmp_path):
 
 
 def test_bootstrap_interval_of_the_mean():
-    from landsight.studies.metrics import bootstrap_mean_interval
+    from landsight.studies.experiment.metrics import bootstrap_mean_interval
 
     assert all(np.isnan(bootstrap_mean_interval([0.3])))  # one sample: no interval
     assert all(np.isnan(bootstrap_mean_interval([np.nan, 0.3])))
@@ -303,7 +303,7 @@ def test_error_bar_curves_are_dodged_apart():
 
 
 def test_heatmap_cells_values_text_and_empty_cells(tmp_path):
-    from landsight.studies.figures import grids
+    from landsight.studies.report.figures import grids
 
     value = np.array([[0.1, np.nan], [0.9, 0.5]])
     text = [["0.10\nn=2", "no sample"], ["0.90\nn=2", "0.50\nn=1"]]

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from landsight.studies.config import StudyConfig
-from landsight.studies.provenance import input_file_digests
-from landsight.studies.report_html import _digests_verified
+from landsight.studies.config.provenance import input_file_digests
+from landsight.studies.config.study import StudyConfig
+from landsight.studies.report.html import _digests_verified
 
 
 def test_recorded_digests_are_checked_against_the_files():
@@ -36,9 +36,9 @@ def _moon_dem(path):
 
 
 def _dem_study_results(tmp_path):
-    from landsight.studies.config import parse_study
-    from landsight.studies.results import StudyResults
-    from landsight.studies.sweep import expand_sweep
+    from landsight.studies.config.study import parse_study
+    from landsight.studies.experiment.sweep import expand_sweep
+    from landsight.studies.report.results import StudyResults
 
     study = parse_study({"terrain": {"dem": _moon_dem(tmp_path / "dem.tif")},
                          "sweep": {"sun.elevation_deg": [10.0, 60.0]}})
@@ -62,7 +62,7 @@ def test_a_dem_study_has_its_digests_checked(tmp_path):
 def test_config_table_shows_the_values_the_samples_used(tmp_path):
     import re
 
-    from landsight.studies.report_html import render_html
+    from landsight.studies.report.html import render_html
 
     page = render_html(_dem_study_results(tmp_path), [])
     full = page.split("Full study configuration", 1)[1].split("</details>", 1)[0]

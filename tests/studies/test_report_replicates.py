@@ -20,9 +20,9 @@ SWEEP = ('"rules.certainty" = ["paper", "sun-aware"]\n"sun.elevation_deg" = [15.
 
 @pytest.fixture(scope="module")
 def study_dir(tmp_path_factory, tiny_study) -> Path:
-    from landsight.studies.report import build_report
-    from landsight.studies.runner import run_study_inline
-    from landsight.studies.study_file import load_study
+    from landsight.studies.config.study_file import load_study
+    from landsight.studies.experiment.runner import run_study_inline
+    from landsight.studies.report.page import build_report
 
     tmp = tmp_path_factory.mktemp("replicates")
     f = tmp / "rep.toml"
@@ -117,8 +117,8 @@ def test_paired_rule_difference(study_dir):
 
 
 def test_every_figure_at_most_four_series(study_dir, tmp_path):
-    from landsight.studies.report import report_figures
-    from landsight.studies.results import load_results
+    from landsight.studies.report.page import report_figures
+    from landsight.studies.report.results import load_results
 
     items = [it for it in report_figures(load_results(study_dir), tmp_path, max_panels=0,
                                          view3d=False) if it.png is not None]

@@ -9,7 +9,7 @@ import pytest
 
 from landsight.core.errors import InputError
 from landsight.scenes.grid import GeoGrid
-from landsight.studies import view3d
+from landsight.studies.report import view3d
 
 
 def _hazard_setup():

@@ -255,7 +255,7 @@ def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_pat
     import subprocess
     import sys
 
-    from landsight.studies.store import LOCK_FILE
+    from landsight.studies.products.store import LOCK_FILE
 
     study = _write_study(tmp_path, tiny_study())
     out = tmp_path / "o"
@@ -280,8 +280,8 @@ def test_a_second_run_on_one_folder_is_refused_and_stale_locks_recovered(tmp_pat
 
 
 def test_sample_errors_name_the_study_key(tmp_path):
-    from landsight.studies.config import parse_study
-    from landsight.studies.runner import run_study_inline
+    from landsight.studies.config.study import parse_study
+    from landsight.studies.experiment.runner import run_study_inline
 
     doc = {"name": "wide", "suite": ["camera"], "terrain": {"size_cells": 64},
            "spacecraft": {"altitude_m": 60.0},
@@ -299,7 +299,7 @@ def test_runner_holds_a_bounded_number_of_tasks(tmp_path, monkeypatch, tiny_stud
 
     import distributed
 
-    import landsight.studies.runner as runner
+    import landsight.studies.experiment.runner as runner
 
     monkeypatch.setattr(runner, "TASKS_PER_WORKER", 1)
     monkeypatch.setattr(runner, "MIN_IN_FLIGHT", 2)

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from landsight.core.errors import InputError
-from landsight.studies.config import SENSOR_NAMES, SensorsConfig, parse_study
-from landsight.studies.sensor_plugins import BUILT_IN_NAMES
+from landsight.studies.config.sensor_plugins import BUILT_IN_NAMES
+from landsight.studies.config.study import SENSOR_NAMES, SensorsConfig, parse_study
 from landsight.studies.sensors import (
     Sensor,
     StudySettings,
@@ -64,7 +64,7 @@ def test_the_writer_writes_what_is_declared_and_nothing_else(tmp_path):
     from landsight.fusion.sensors import SensorMapInput
     from landsight.hazard.maps import HazardMap
     from landsight.scenes.grid import GeoGrid
-    from landsight.studies.mapfiles import read_hazard_map
+    from landsight.studies.products.mapfiles import read_hazard_map
 
     grid = GeoGrid(0.0, 4.0, 1.0, 4, 4)
     hz = HazardMap(np.full((4, 4), 200.0, np.float32), np.zeros((4, 4), bool), grid,
@@ -86,8 +86,8 @@ def test_a_frame_smaller_than_one_footprint_window_gives_an_unknown_camera_map(v
                                                                              tmp_path):
     """As a range sensor that saw less ground than one window: the camera's map is all
     UNKNOWN with a note, the sample runs, and the lidar's map carries the fusion."""
-    from landsight.studies.mapfiles import read_hazard_map
-    from landsight.studies.pipeline import sense_one_sample
+    from landsight.studies.experiment.pipeline import sense_one_sample
+    from landsight.studies.products.mapfiles import read_hazard_map
 
     config = parse_study({"suite": ["camera", "lidar"],
                           "terrain": {"kind": "rockfield", "size_cells": 64},

@@ -11,8 +11,8 @@ from affine import Affine
 
 from landsight.core.errors import InputError
 from landsight.core.geotiff import write_geotiff
-from landsight.studies.config import parse_study
-from landsight.studies.study_file import load_study
+from landsight.studies.config.study import parse_study
+from landsight.studies.config.study_file import load_study
 
 #: A flat 32 x 32 procedural terrain of 1 m cells: x, y in [-16, 16] m, no CRS.
 STUDY = """name = "surface"
@@ -61,7 +61,7 @@ def test_relative_map_resolves_against_the_study_folder(tmp_path, monkeypatch):
 
 
 def test_map_digest_is_part_of_the_study_hash(tmp_path):
-    from landsight.studies.provenance import input_file_digests
+    from landsight.studies.config.provenance import input_file_digests
 
     path = study_file(tmp_path)
     study = load_study(path)
@@ -77,7 +77,7 @@ def test_world_key_and_scene_follow_the_surface_section(variant, tmp_path):
     from landsight.renderers.camera import RenderSettings, render_frame
     from landsight.renderers.intrinsics import CameraModel
     from landsight.scenes.pose import Pose
-    from landsight.studies.world import WorldConfig, build_world
+    from landsight.studies.experiment.world import WorldConfig, build_world
 
     study = load_study(study_file(tmp_path))
     smooth = study.model_copy(update={"surface": study.surface.model_copy(
@@ -97,8 +97,8 @@ def test_world_key_and_scene_follow_the_surface_section(variant, tmp_path):
 
 
 def test_map_beyond_the_models_energy_bound_names_the_key(tmp_path):
-    from landsight.studies import build
-    from landsight.studies.config import SurfaceConfig
+    from landsight.studies.config import build
+    from landsight.studies.config.study import SurfaceConfig
 
     path = halves(tmp_path / "maps" / "bright.tif", east=0.6)
     # bound: albedo <= 0.25

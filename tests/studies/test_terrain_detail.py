@@ -11,12 +11,12 @@ import rasterio
 from affine import Affine
 
 from landsight.core.errors import InputError
-from landsight.studies import build
 from landsight.studies.cli import main
-from landsight.studies.config import TerrainConfig, parse_study
-from landsight.studies.runner import run_study_inline
-from landsight.studies.study_file import load_study
-from landsight.studies.world import WorldConfig
+from landsight.studies.config import build
+from landsight.studies.config.study import TerrainConfig, parse_study
+from landsight.studies.config.study_file import load_study
+from landsight.studies.experiment.runner import run_study_inline
+from landsight.studies.experiment.world import WorldConfig
 
 ORIGIN = (612_000.0, 4_012_000.0)
 

@@ -15,9 +15,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from landsight.renderers.beam_sensor import FIELD_RANGES
-from landsight.studies import build
-from landsight.studies.config_sensors import LidarConfig
-from landsight.studies.config_types import within
+from landsight.studies.config import build
+from landsight.studies.config.base import within
+from landsight.studies.config.sensors import LidarConfig
 from landsight.studies.sensors import LidarSensor
 
 #: The range window of this lidar, metres (the built-in's ends at 1.5 km).
