@@ -7,6 +7,9 @@ STAMP  := $(VENV)/.landsight-installed
 .PHONY: setup llvm sysdeps test lint demo bench calibrate clean
 
 DEMO_OUT ?= out/demo
+# pytest worker processes of `make test` (CI has 2 cores); the tests that install into the
+# venv run alone afterwards
+TEST_WORKERS ?= 2
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -49,7 +52,8 @@ lint: setup
 
 test: setup sysdeps
 	$(PY) -m ruff check .
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) -m "not venv_install"
+	$(PY) -m pytest -m venv_install
 
 # Frames at three sun elevations, then a small study end to end and its report;
 # the last line printed is the path of report.html. Reruns resume the study (and replace

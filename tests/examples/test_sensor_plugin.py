@@ -13,6 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+#: it changes the venv every other test sees: `make test` runs it alone, after the rest
+pytestmark = pytest.mark.venv_install
+
 ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = ROOT / "examples" / "sensor_plugin"
 DIST = "landsight-lidar-lr"
