@@ -100,7 +100,8 @@ def _common_options(p: argparse.ArgumentParser, sensor: str) -> None:
                       "sensor height above the terrain's median elevation, metres", "M")
     add_config_option(s, "--coordinates", StudyConfig, "coordinates",
                       "what --x and --y are measured from: the terrain's centre or the world "
-                      "origin of its CRS (the study's coordinates key)")
+                      "origin of its CRS (the study's coordinates key)",
+                      choices=("terrain", "world"))
     for axis, where in (("x", "east"), ("y", "north")):  # on the body's map
         add_config_option(s, f"--{axis}", SpacecraftConfig, f"{axis}_m",
                           f"sensor {axis} ({where}) on the body's map, metres, from what "
